@@ -225,7 +225,7 @@ class _Objective:
             step = self._lsmr_step(J, r, R, n_out)
         return step.reshape(n_out, -1).T
 
-    def _dense_step(self, J, g, n_out):
+    def _normal_matrix(self, J, n_out):
         V = self.n_vertices
         if self._data_gram is None:
             self._data_gram = self.w_data * (self.B.T @ self.B)  # fixed: formed once per fit
@@ -237,10 +237,16 @@ class _Objective:
         # A whisper of damping keeps N positive definite when samples and constraints leave a
         # direction of the net unobserved (fewer samples than vertices, similarity invariance).
         N[np.diag_indices_from(N)] += 1e-12 * np.trace(N) / len(N) + 1e-300
+        return N
+
+    def _dense_step(self, J, g, n_out):
+        N = self._normal_matrix(J, n_out)
         try:
+            # The dominant cost of a fit (about 90 % at d = 6, m = 2187 on a quiet core, where
+            # LAPACK's dpotrf runs at ~3/4 of the BLAS's matrix-product speed: `make bench`).
             factor = scipy.linalg.cho_factor(N, overwrite_a=True, check_finite=False)
-        except (np.linalg.LinAlgError, ValueError):
-            return scipy.linalg.lstsq(N, -g, check_finite=False)[0]
+        except (np.linalg.LinAlgError, ValueError):  # N was overwritten: form it again
+            return scipy.linalg.lstsq(self._normal_matrix(J, n_out), -g, check_finite=False)[0]
         return scipy.linalg.cho_solve(factor, -g, check_finite=False)
 
     def _lsmr_step(self, J, r, R, n_out):
@@ -425,6 +431,14 @@ class KBMSymmetry(KBMBase):
         if history is not None:
             self.history_ = history
         return self
+
+    def fit_memory(self, n_samples: int, n_features: int, n_outputs: int = 1) -> int:
+        """Bytes a fit allocates at least: the design matrix and, with the dense solver, the
+        Gauss-Newton normal matrix (3**d n_outputs)^2 and the copies its factorization makes."""
+        n_par = 3 ** int(n_features) * int(n_outputs)
+        dense = self.solver == "cholesky" or (self.solver == "auto" and n_par <= DENSE_MAX_PARAMS)
+        return super().fit_memory(n_samples, n_features, n_outputs) + (2 * 8 * n_par ** 2
+                                                                       if dense else 0)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()

@@ -145,26 +145,55 @@ def bench_kbm_symmetry() -> None:
     import scipy.linalg
 
     import robots
+    from learners.kbm import symmetry
     from learners.kbm.symmetry import KBMSymmetry
 
     rng = np.random.default_rng(3)
     robot = robots.load("dh6")
     Q = rng.uniform(-math.pi / 4, math.pi / 4, (3 * 729, 6))
     Y = robot.fk(Q + rng.normal(0, math.radians(2), Q.shape))
-    t0 = time.perf_counter()
-    model = KBMSymmetry(nu=0.5, max_iter=150).fit(Q, Y)
-    t_fit = time.perf_counter() - t0
+
+    def fit():
+        t0 = time.perf_counter()
+        model = KBMSymmetry(nu=0.5, max_iter=150).fit(Q, Y)
+        return time.perf_counter() - t0, model
+
+    t_fit, model = fit()
     # A Gauss-Newton direction is solved on the first iteration and after every accepted step.
     loss = model.loss_curve_
     n_solves = 1 + int((loss[1:-1] < loss[:-2]).sum())
     n = model.control_points_.size
     A = rng.normal(size=(n, n))
     N = A @ A.T + n * np.eye(n)
-    t_chol = best_of(lambda: scipy.linalg.cho_factor(N, check_finite=False), 2)
+    t_chol = best_of(lambda: scipy.linalg.cho_factor(N, check_finite=False), 3)
+    t_gemm = best_of(lambda: A @ A, 3)
     print(f"kbm-symmetry, one full-scale Fig 6.6 cell (dh6, m = 2187, sigma = 2 deg, nu = 0.5): "
-          f"{t_fit:.1f} s for {model.n_iter_} iterations, {n_solves} Gauss-Newton solves; "
-          f"bare Cholesky of {n} x {n}: {t_chol:.3f} s, times the solves {n_solves * t_chol:.1f} s "
-          f"= {n_solves * t_chol / t_fit:.0%} of the fit")
+          f"{t_fit:.1f} s for {model.n_iter_} iterations, {n_solves} Gauss-Newton solves")
+    print(f"  dominant cost, the Cholesky factor of the {n} x {n} normal matrix: {t_chol:.3f} s "
+          f"({n ** 3 / 3 / t_chol / 1e9:.1f} GFLOP/s; the BLAS's matrix product "
+          f"{2 * n ** 3 / t_gemm / 1e9:.1f} GFLOP/s, ratio {t_gemm / 6 / t_chol:.2f}); times the "
+          f"solves {n_solves * t_chol:.1f} s = {n_solves * t_chol / t_fit:.0%} of the fit")
+
+    # How much the fit amplifies round-off: the same fit with each normal matrix perturbed by
+    # one part in 1e15 (a different BLAS, thread count or factorization rounds that much).
+    normal = symmetry._Objective._normal_matrix
+    noise = np.random.default_rng(0)
+
+    def perturbed(self, J, n_out):
+        N = normal(self, J, n_out)
+        E = noise.normal(scale=1e-15, size=N.shape)
+        return N * (1.0 + (E + E.T) / 2)
+
+    symmetry._Objective._normal_matrix = perturbed
+    try:
+        _, other = fit()
+    finally:
+        symmetry._Objective._normal_matrix = normal
+    Qt = rng.uniform(-math.pi / 4, math.pi / 4, (1000, 6))
+    diff = np.abs(model.predict(Qt) - other.predict(Qt)).max() * 1e3
+    print(f"  round-off: with each normal matrix perturbed by 1e-15 relative the final loss is "
+          f"{other.loss_curve_[-1]:.6g} instead of {loss[-1]:.6g}, predictions differ by up to "
+          f"{diff:.3g} mm")
 
 
 def bench_dbm() -> None:
