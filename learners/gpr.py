@@ -5,9 +5,10 @@ import math
 from numbers import Integral, Real
 
 import numpy as np
+from scipy.linalg import cho_solve, cholesky, lapack
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.gaussian_process import GaussianProcessRegressor
-from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Product, Sum, WhiteKernel
 from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
@@ -24,6 +25,96 @@ NOISE_BOUNDS = (1e-10, 1e1)
 # Added to the kernel's diagonal in training only, as scikit-learn's `alpha`: a jitter that keeps
 # the Cholesky factorization alive when the white noise runs to its floor.
 JITTER = 1e-10
+
+
+def _scaled_rbf_plus_white(kernel):
+    """(constant, RBF, white) parts of kernel if it is exactly ConstantKernel * RBF + WhiteKernel
+    with every hyper-parameter free (theta = [log c, log l_1..l_d, log s]), else None."""
+    if not (type(kernel) is Sum and type(kernel.k1) is Product and type(kernel.k2) is WhiteKernel
+            and type(kernel.k1.k1) is ConstantKernel and type(kernel.k1.k2) is RBF):
+        return None  # type(...) is, not isinstance: Matern is a subclass of RBF
+    if any(h.fixed for h in kernel.hyperparameters):
+        return None
+    return kernel.k1.k1, kernel.k1.k2, kernel.k2
+
+
+class _GaussianProcessRegressor(GaussianProcessRegressor):
+    """scikit-learn's GaussianProcessRegressor with a hand-written likelihood gradient for
+    ConstantKernel * RBF + WhiteKernel; everything else (the optimizer and its restarts,
+    prediction, the likelihood without gradient, any other kernel) is scikit-learn's.
+
+    Why hand-written: scikit-learn's generic gradient builds the kernel's gradient as an
+    (m, m, n_hyper) tensor (np.dstack through the kernel tree), K^-1 by cho_solve against the
+    identity and contracts both with an (m, m, n_outputs) tensor by einsum; at m = 1000, d = 6,
+    3 outputs a fit took ~48 s, nearly all of it there. For this kernel the same gradient needs
+    only m x m matrices and one (m, m) @ (m, d) product: per evaluation a Cholesky
+    factorization, an inversion from it (dpotri) and O(m^2 d) more, some 6x faster a fit.
+    """
+
+    def log_marginal_likelihood(self, theta=None, eval_gradient=False, clone_kernel=True):
+        """scikit-learn's log marginal likelihood of theta (summed over the outputs of the
+        normalized y_train_) and, with eval_gradient, its gradient w.r.t. theta.
+
+        With K = c Kr + s I + alpha I, A = K^-1 Y (m x n_out) and W = A A^T - n_out K^-1, the
+        gradient is 0.5 tr(W dK/dtheta_j): 0.5 sum(W * c Kr) for log c, 0.5 s tr(W) for log s
+        and, with M = W * c Kr (elementwise, symmetric), r = M 1 and z_k = x_k / l_k,
+        sum_i z_ik^2 r_i - z_k^T M z_k for log l_k (the sum over k for an isotropic RBF).
+        """
+        if theta is None or not eval_gradient or _scaled_rbf_plus_white(self.kernel_) is None:
+            return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
+        if clone_kernel:
+            kernel = self.kernel_.clone_with_theta(theta)
+        else:
+            kernel = self.kernel_
+            kernel.theta = theta
+        _, rbf, white = _scaled_rbf_plus_white(kernel)
+        X = self.X_train_
+        length_scale = np.asarray(rbf.length_scale, dtype=float)
+        if length_scale.ndim > 1 or length_scale.size not in (1, X.shape[1]):
+            return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
+
+        cKr = kernel.k1(X)  # c * Kr, bit for bit the first term of scikit-learn's K
+        K = cKr.copy()
+        K[np.diag_indices_from(K)] += white.noise_level
+        K[np.diag_indices_from(K)] += self.alpha
+        try:
+            L = cholesky(K, lower=True, check_finite=False, overwrite_a=True)
+        except np.linalg.LinAlgError:
+            return -np.inf, np.zeros_like(theta)
+
+        y_train = self.y_train_
+        if y_train.ndim == 1:
+            y_train = y_train[:, np.newaxis]
+        alpha = cho_solve((L, True), y_train, check_finite=False)
+        # the value as scikit-learn computes it
+        log_likelihood_dims = -0.5 * np.einsum("ik,ik->k", y_train, alpha)
+        log_likelihood_dims -= np.log(np.diag(L)).sum()
+        log_likelihood_dims -= K.shape[0] / 2 * np.log(2 * np.pi)
+        log_likelihood = log_likelihood_dims.sum(axis=-1)
+
+        # K^-1 from the Cholesky factor by LAPACK's dpotri, half the time of cho_solve against
+        # the identity: it fills the lower triangle and leaves the upper one as in L, zero
+        K_inv_lower, info = lapack.dpotri(L, lower=1)
+        if info != 0:  # a zero on L's diagonal, which a successful factorization never leaves
+            return -np.inf, np.zeros_like(theta)
+        n_out = y_train.shape[1]
+        K_inv_lower *= n_out
+        M = alpha @ alpha.T  # W = alpha alpha^T - n_out K^-1, K^-1 = lower + lower^T - diagonal
+        M -= K_inv_lower
+        M -= K_inv_lower.T
+        M[np.diag_indices_from(M)] += np.diag(K_inv_lower)
+        trace_W = np.trace(M)
+        M *= cKr
+        r = M.sum(axis=1)
+        # 0.5 sum_ij M_ij (z_ik - z_jk)^2 expanded; the expansion cancels to round-off times
+        # (spread of z_k)^2, so z is centred (the differences do not change)
+        Z = (X - X.mean(axis=0)) / length_scale
+        grad_length_scale = (Z**2 * r[:, np.newaxis]).sum(axis=0) - (Z * (M @ Z)).sum(axis=0)
+        if length_scale.size == 1:
+            grad_length_scale = grad_length_scale.sum(keepdims=True)
+        gradient = np.concatenate([[0.5 * r.sum()], grad_length_scale,
+                                   [0.5 * white.noise_level * trace_W]])
+        return log_likelihood, gradient
 
 
 class GaussianProcess(RegressorMixin, BaseEstimator):
@@ -58,14 +149,17 @@ class GaussianProcess(RegressorMixin, BaseEstimator):
     max_samples : int, default 1000
         Largest number of samples fitted exactly; above it, the subset-of-data approximation.
         Marginal-likelihood fits with restarts take about 100 likelihood evaluations of cost
-        O(m^3): measured here, some 15 minutes at m = 2,000, so sweeps default to 1,000.
+        O(m^3): measured here on one BLAS thread, 8 s at m = 1,000 (3 outputs) and 75 s at
+        m = 2,000 (with scikit-learn's own gradient: 46 s, and some 15 minutes measured at
+        2,000 before); sweeps default to 1,000.
     random_state : int, RandomState or None, default 0
         Seed of the optimizer restarts and of the subset; the default keeps fits deterministic.
 
     Attributes
     ----------
     gp_ : GaussianProcessRegressor
-        The fitted process; `gp_.kernel_` holds the optimized kernel.
+        The fitted process (a subclass whose only change is a faster likelihood gradient for
+        this kernel); `gp_.kernel_` holds the optimized kernel.
     n_fit_samples_ : int
         Number of samples the process was fitted on (<= max_samples).
     """
@@ -119,7 +213,7 @@ class GaussianProcess(RegressorMixin, BaseEstimator):
             rng = check_random_state(self.random_state)
             keep = np.sort(rng.choice(len(X), self.max_samples, replace=False))
             X, y = X[keep], y[keep]
-        self.gp_ = GaussianProcessRegressor(
+        self.gp_ = _GaussianProcessRegressor(
             kernel=self._kernel(length_scale), alpha=JITTER, optimizer=self.optimizer,
             n_restarts_optimizer=self.n_restarts_optimizer, normalize_y=self.normalize_y,
             random_state=self.random_state,

@@ -3,12 +3,13 @@ import math
 
 import numpy as np
 import pytest
+from sklearn.gaussian_process import GaussianProcessRegressor
 from threadpoolctl import threadpool_limits
 
 import learners
 import robots
 from learners.gmr import GaussianMixtureRegression
-from learners.gpr import GaussianProcess
+from learners.gpr import JITTER, GaussianProcess, _GaussianProcessRegressor
 from learners.psom import PSOM, PSOMPlus, lagrange_basis, second_difference_operator
 
 # Noise-free kinematics drives the GP's white noise to its floor; scikit-learn says so each time.
@@ -93,6 +94,94 @@ def test_gpr_subset_of_data_above_max_samples(rng):
     assert small.n_fit_samples_ == 25
     assert np.array_equal(small.predict(X), again.predict(X))  # the subset is deterministic
     assert GaussianProcess(optimizer=None).fit(X, y).n_fit_samples_ == 60
+
+
+def _gpr_pair(X, Y, normalize_y=True, kernel=None):
+    """The learner's regressor and plain scikit-learn's with the same settings, kernel fixed."""
+    kernel = GaussianProcess()._kernel(np.ones(X.shape[1])) if kernel is None else kernel
+    ours = _GaussianProcessRegressor(kernel, alpha=JITTER, optimizer=None,
+                                     normalize_y=normalize_y).fit(X, Y)
+    plain = GaussianProcessRegressor(**ours.get_params(deep=False)).fit(X, Y)
+    return ours, plain
+
+
+@pytest.mark.parametrize("d, n_out, normalize_y", [(1, 3, True), (2, 1, True), (2, 3, True),
+                                                   (6, 1, True), (6, 3, True), (6, 3, False)])
+def test_gpr_likelihood_gradient_is_scikit_learns(rng, d, n_out, normalize_y):
+    # The oracle is scikit-learn's own generic gradient (the (m, m, n_hyper) tensor), at random
+    # theta within the bounds but for two corners where round-off, not the formula, exceeds
+    # 1e-9 of the largest component (both measured against a 60-digit reference): a noise below
+    # 1e-4, where K's condition number spoils both (sklearn's own error reached 5e-7 there), and
+    # length scales below 0.1, where this gradient's expansion z^2 r - z M z cancels like
+    # (spread of x / l)^2 (2e-9 at l = 0.016 on [-1, 1], sklearn's 3e-13).
+    X = rng.uniform(-1, 1, (50, d))
+    Y = np.sin(X @ rng.normal(size=(d, n_out))) + 0.01 * rng.normal(size=(50, n_out))
+    ours, plain = _gpr_pair(X, Y[:, 0] if n_out == 1 else Y, normalize_y)  # 1 output: y 1-D
+    assert ours.kernel_.theta.shape == (d + 2,)  # log c, log l_1..l_d, log s
+    bounds = ours.kernel_.bounds
+    for _ in range(6):
+        theta = rng.uniform(bounds[:, 0], bounds[:, 1])
+        theta[1:-1] = rng.uniform(math.log(0.1), bounds[1, 1], d)
+        theta[-1] = rng.uniform(math.log(1e-4), bounds[-1, 1])
+        value, grad = ours.log_marginal_likelihood(theta, eval_gradient=True)
+        value_ref, grad_ref = plain.log_marginal_likelihood(theta, eval_gradient=True)
+        assert abs(value - value_ref) <= 1e-12 * abs(value_ref)
+        assert np.abs(grad - grad_ref).max() <= 1e-9 * np.abs(grad_ref).max()
+        assert ours.log_marginal_likelihood(theta) == plain.log_marginal_likelihood(theta)
+    # scikit-learn's semantics: the kernel is cloned unless clone_kernel=False, which sets it
+    theta0 = ours.kernel_.theta.copy()
+    ours.log_marginal_likelihood(theta, eval_gradient=True)
+    assert np.array_equal(ours.kernel_.theta, theta0)
+    ours.log_marginal_likelihood(theta, eval_gradient=True, clone_kernel=False)
+    assert np.allclose(ours.kernel_.theta, theta, rtol=0, atol=1e-12)
+    assert ours.log_marginal_likelihood() == ours.log_marginal_likelihood_value_
+    with pytest.raises(ValueError, match="Gradient can only be evaluated for theta!=None"):
+        ours.log_marginal_likelihood(eval_gradient=True)
+
+
+def test_gpr_other_kernels_keep_scikit_learns_gradient(rng, monkeypatch):
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern, WhiteKernel
+    X, Y = rng.uniform(-1, 1, (30, 2)), rng.normal(size=(30, 3))
+    kernels = (ConstantKernel() * Matern([1.0, 1.0]) + WhiteKernel(),  # Matern subclasses RBF
+               ConstantKernel() * RBF([1.0, 1.0]) + WhiteKernel(noise_level_bounds="fixed"),
+               ConstantKernel() * RBF([1.0, 1.0]),
+               GaussianProcess()._kernel([1.0, 1.0]))  # the last: the hand-written gradient
+    fitted = [_GaussianProcessRegressor(k, optimizer=None).fit(X, Y) for k in kernels]
+    called = []
+    monkeypatch.setattr(GaussianProcessRegressor, "log_marginal_likelihood",
+                        lambda self, *a, **k: called.append(1) or (0.0, np.zeros(3)))
+    for gp in fitted:
+        gp.log_marginal_likelihood(gp.kernel_.theta, eval_gradient=True)
+    assert len(called) == 3
+
+
+def test_gpr_fit_agrees_with_plain_scikit_learn(rng):
+    # Same optimizer, restarts and seed; gradients equal to ~1e-12, so the L-BFGS paths part only
+    # at round-off (measured: log-hyper-parameters within 1e-5, predictions within 1.5e-3 mm).
+    for name, d in (("dh2", 2), ("dh6", 6)):
+        robot = robots.load(name)
+        X, Xt = rng.uniform(-1, 1, (80, d)), rng.uniform(-1, 1, (200, d))
+        Y = robot.fk(X + rng.normal(0, 0.03, X.shape))
+        gp = GaussianProcess().fit(X, Y)
+        assert type(gp.gp_) is _GaussianProcessRegressor
+        plain = GaussianProcessRegressor(**gp.gp_.get_params(deep=False)).fit(X, Y)
+        assert np.abs(gp.gp_.kernel_.theta - plain.kernel_.theta).max() < 1e-3
+        assert np.isclose(gp.gp_.log_marginal_likelihood_value_,
+                          plain.log_marginal_likelihood_value_, rtol=1e-8, atol=0)
+        assert 1000 * np.abs(gp.predict(Xt) - plain.predict(Xt)).max() < 0.05  # mm
+
+
+def test_gpr_likelihood_of_a_kernel_not_positive_definite(rng):
+    X, Y = rng.uniform(-1, 1, (30, 2)), rng.normal(size=(30, 3))
+    ours, plain = _gpr_pair(X, Y)
+    theta = ours.kernel_.theta.copy()
+    theta[0] = math.log(1e-3)          # c Kr + s I - I: indefinite, Cholesky raises LinAlgError
+    for gp in (ours, plain):
+        gp.alpha = -1.0
+    for gp in (ours, plain):
+        value, grad = gp.log_marginal_likelihood(theta, eval_gradient=True)
+        assert value == -np.inf and np.array_equal(grad, np.zeros(4))
+        assert gp.log_marginal_likelihood(theta) == -np.inf
 
 
 # -- Gaussian mixture regression ----------------------------------------------------------------

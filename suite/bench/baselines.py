@@ -21,9 +21,10 @@ def bench(full: bool = False) -> None:
 
     A default GPR fit optimizes 8 hyper-parameters by L-BFGS from 1 + n_restarts_optimizer
     starts; each step is one marginal-likelihood evaluation with gradient, O(m^3) plus
-    O(m^2 * 8). At m = 2000 that is tens of minutes, so by default the two parts are timed
-    apart: the fit with the kernel fixed (optimizer=None) and one evaluation with gradient.
-    full=True also times complete default fits (long).
+    O(m^2 * 8). At m = 5000 that is some 12 minutes (~100 evaluations of 7 s), so by default
+    the two parts are timed apart: the fit with the kernel fixed (optimizer=None) and one
+    evaluation with gradient. full=True also times complete default fits (long). Then one
+    default fit at m = 1000 against plain scikit-learn (about a minute).
     """
     import robots
     from learners.gpr import GaussianProcess
@@ -54,6 +55,7 @@ def bench(full: bool = False) -> None:
                 err = 1000 * np.linalg.norm(gp.predict(Qt) - robot.fk(Qt), axis=1).mean()
                 line += f" {t_full:>14.1f} {err:>8.3f}"
         print(line)
+    _bench_gpr_against_sklearn()
 
     d, k, n = 8, 5, 2000
     X = rng.uniform(-math.pi / 4, math.pi / 4, (n, d))
@@ -62,3 +64,34 @@ def bench(full: bool = False) -> None:
     t_pred = best_of(lambda: model.predict(X), repeats=2)
     print(f"psom predict, {k}^{d} = {k**d} weights, 3 outputs: {n} samples in {t_pred:.2f} s, "
           f"{n / t_pred:,.0f} predictions/s")
+
+
+def _bench_gpr_against_sklearn() -> None:
+    """One default GPR fit (8 hyper-parameters, 2 restarts) against plain scikit-learn with the
+    same kernel and settings: the learner differs only in its hand-written likelihood gradient.
+    Data as in bench_kbm_symmetry: dh6, Theta(45 deg), joint angles read with 2 deg noise."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    import robots
+    from learners.gpr import GaussianProcess
+
+    rng = np.random.default_rng(3)
+    robot = robots.load("dh6")
+    m = 1000
+    Q = rng.uniform(-math.pi / 4, math.pi / 4, (m, 6))
+    Y = robot.fk(Q + rng.normal(0, math.radians(2), Q.shape))
+    Qt = rng.uniform(-math.pi / 4, math.pi / 4, (1000, 6))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # L-BFGS and bounds warnings: the same for both
+        t0 = time.perf_counter()
+        gp = GaussianProcess(max_samples=m).fit(Q, Y)
+        t_ours = time.perf_counter() - t0
+        plain = GaussianProcessRegressor(**gp.gp_.get_params(deep=False))
+        t0 = time.perf_counter()
+        plain.fit(Q, Y)
+        t_plain = time.perf_counter() - t0
+    diff = 1000 * np.abs(gp.predict(Qt) - plain.predict(Qt)).max()
+    print(f"gpr default fit, m = {m}, dh6 (3 outputs, 2 deg joint noise): {t_ours:.1f} s, plain "
+          f"scikit-learn GaussianProcessRegressor with the same kernel {t_plain:.1f} s "
+          f"= {t_plain / t_ours:.1f}x; predictions differ by at most {diff:.2g} mm on "
+          f"{len(Qt)} test points")
