@@ -1,26 +1,14 @@
 """cmp-fk-real-arms: every learner that can learn forward kinematics, on three industrial arms
 (beyond the thesis): which learner to pick for your arm."""
-import math
-
 from suite import claims
 from suite.plotting import compare_learners
 from suite.protocol import Claim, Protocol, Scale
 
-DELTA = 45.0
-SPAN = round(math.radians(DELTA), 4)  # lattices span the training box
-KBM = "kbm-llms"
-GPR = "gpr"
-LEARNERS = (
-    KBM,
-    "kbm-pls",
-    "kbm-delta:init=linear,repeats=20",
-    "kbm-symmetry:max_iter=50",
-    f"psom:fit_mode=lstsq,nodes_per_dim=3,span={SPAN}",
-    f"psom-plus:lam=0.01,nodes_per_dim=3,span={SPAN}",
-    "gmr:n_components=10",
-    GPR,
-    "lwpr:norm_in=None",
-)
+from .cmp_fk_6dof import DELTA, LEARNERS as LEARNERS_6DOF
+
+# cmp-fk-6dof's learners; LWPR with inputs normalized by their range (norm_in=None: from the
+# data), as the reference library's documentation advises for inputs of different spread
+LEARNERS = tuple("lwpr:norm_in=None" if s == "lwpr" else s for s in LEARNERS_6DOF)
 LABELS = {s: s.split(":")[0] for s in LEARNERS}
 ROBOTS = ["ur5e", "panda", "iiwa14"]
 
@@ -66,7 +54,7 @@ def figure(table, protocol, artifacts):
             ax.grid(True, axis="y", which="both", alpha=0.25)
     axes[0][0].legend(fontsize=7)
     fig.suptitle("cmp-fk-real-arms: forward kinematics of UR5e, Panda and iiwa 14, Θ(45°) "
-                 "(x: skipped by the time budget)", fontsize=11)
+                 "(x: no result)", fontsize=11)
     fig.tight_layout()
     return fig
 
@@ -82,27 +70,23 @@ PROTOCOL = Protocol(
                  "built from their manufacturers' kinematic tables; training in Θ_intra(45°) "
                  "(every joint within ±45° of zero; the data function does not clip to the "
                  "arms' own limits) with σ ∈ {0°, 2°}, noise-free tests in Θ_intra and "
-                 "Θ_extra; m = 2,500 (above 3^7 = 2,187). A time budget of 120 s per cell (the fit time at the "
-                 "smallest m scaled to m) skips what would take too long (status `skipped`)."),
+                 "Θ_extra; m = 2,500 (above 3^7 = 2,187). No time budget: every learner is fitted "
+                 "on every arm (a budget decided by measured fit times would make the table "
+                 "depend on the machine's load)."),
     data="suite.data.kinematics:positions",
     learners=LEARNERS,
     fixed={"delta_deg": DELTA, "n_test": 1000, "splits": ("intra", "extra")},
     scales={
-        # one m above 3^7 = 2187 (a KBM of a 7-DoF arm is determined from there); the probe of
-        # 50 samples keeps the symmetry optimizer's probe (about a minute for 3^7 control
-        # points) from costing more than the budget itself
-        "full": Scale({"robot": ROBOTS, "noise_deg": [0.0, 2.0], "n_train": [2500]},
-                      fixed={"time_budget_s": 120.0, "probe_n": 50}),
+        # one m above 3^7 = 2187 (a KBM of a 7-DoF arm is determined from there)
+        "full": Scale({"robot": ROBOTS, "noise_deg": [0.0, 2.0], "n_train": [2500]}),
         "quick": Scale({"robot": ROBOTS, "noise_deg": [2.0], "n_train": [1000]},
-                       fixed={"n_test": 300, "time_budget_s": 30.0, "probe_n": 500}),
-        # smoke: the 6-DoF arm only (the symmetry optimizer's probe alone takes about a
-        # minute on a 7-DoF net)
+                       fixed={"n_test": 300}),
+        # smoke: the 6-DoF arm only (a symmetry fit of a 7-DoF net takes minutes)
         "smoke": Scale({"robot": ["ur5e"], "noise_deg": [2.0], "n_train": [100]},
-                       fixed={"n_test": 100, "time_budget_s": 1.0, "probe_n": 20}),
+                       fixed={"n_test": 100}),
     },
     claims=(
-        Claim("every-learner-measured", "(harness) every learner is benchmarked on every arm; "
-              "cells over the time budget are reported, not dropped", "every learner has finite "
+        Claim("every-learner-measured", "(harness) every learner is benchmarked on every arm", "every learner has finite "
               "errors in at least one cell", claims.every_learner_measured(), scope="run"),
         Claim("kbm-most-accurate", "KBM ... can represent the forward kinematics of serial "
               "robots exactly (sections 3.2, 6.1.2)", "a KBM learner (kbm-*) has the lowest mean "
