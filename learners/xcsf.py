@@ -100,6 +100,10 @@ class XCSF(RegressorMixin, BaseEstimator):
     n_features_in_, n_outputs_ : int
     """
 
+    # the package this learner needs: without it the harness skips its cells before any work,
+    # the reason naming the install command (suite.schedules.require)
+    bodyschema_requires = {"xcsf": INSTALL_HINT}
+
     _parameter_constraints: dict = {
         "condition": [StrOptions(set(_CONDITION_SIZE))],
         "prediction": [StrOptions(set(_PREDICTION_SIZE))],

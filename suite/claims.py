@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from .protocol import ClaimResult
-from .table import curve, noise_level, ok_rows
+from .table import curve, noise_level, not_installed, ok_rows
 
 _OPS = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
         "!=": operator.ne}
@@ -379,21 +379,29 @@ def all_finite(n_below: int, split: str = "intra"):
     return check
 
 
-def every_learner_measured():
+def every_learner_measured(ignore_not_installed: bool = True):
     """Every learner has finite errors in at least one cell; skipped cells (status `skipped`)
-    are listed with their reason, not dropped."""
+    are listed with their reason, not dropped. A learner skipped in every cell because an
+    optional package it needs is not installed (suite.table.not_installed) does not make the
+    claim false unless `ignore_not_installed` is False: it is listed under
+    `learners_not_installed` with the install command (once, not cell by cell)."""
     def check(rows, protocol):
         finite = select(rows)
-        missing = sorted(set(rows["learner"]) - set(finite["learner"]))
+        absent = not_installed(rows)
+        missing = sorted(set(rows["learner"]) - set(finite["learner"])
+                         - (set(absent) if ignore_not_installed else set()))
         skipped = [f"{r['learner']} m={r['n_train']}"
                    + (f" σ={r['noise_deg']:g}" if "noise_deg" in r else "") + f": {r['error']}"
-                   for r in rows[rows["status"] == "skipped"]
+                   for r in rows[(rows["status"] == "skipped") & ~rows["learner"].isin(absent)]
                    .drop_duplicates(["learner", "n_train", "repetition",
                                      *(["noise_deg"] if "noise_deg" in rows else [])])
                    .to_dict("records")]
         return ClaimResult({"learners": int(rows["learner"].nunique()),
                             "learners_without_result": missing or None,
-                            "skipped_cells": skipped or None}, not missing)
+                            "learners_not_installed": absent or None,
+                            "skipped_cells": skipped or None}, not missing,
+                           f"not installed, so not counted: {', '.join(absent)}"
+                           if absent and ignore_not_installed else "")
     return check
 
 

@@ -7,7 +7,8 @@ tidy table (suite.table) and, for recorded cells, arrays for the recording and f
 `results/<id>/`: results.csv, figure.png, figure.pdf, claims.json, summary.md, manifest.json,
 recording.rrd and (when the figure needs arrays) artifacts.npz, each written atomically. A cell
 that raises becomes rows with status "error" and its message; the run goes on. A cell that the
-schedule skips (a time budget) gets status "skipped" with the reason.
+schedule skips (a time budget, or a learner whose optional package is not installed) gets
+status "skipped" with the reason.
 """
 from __future__ import annotations
 
@@ -43,6 +44,7 @@ def run_cell(cell: Cell):
     # One BLAS thread per cell: results do not depend on --jobs, and workers do not oversubscribe.
     with threadpool_limits(limits=1):
         try:
+            schedules.require(cell.learner)  # an optional package missing: skipped, no work
             data = load_callable(cell.data)(cell)
             rows, artifacts = schedules.run(cell, data)
         except schedules.Skipped as exc:  # not a failure: the reason is the message

@@ -8,11 +8,15 @@ Options every protocol can set through its parameters:
   the budget, the cell is `skipped` (its own status, with the reason) instead of fitted.
 - online: `batch_size` (samples per partial_fit), `checkpoints` ("log": n_checkpoints
   log-spaced sample counts, or "every": after every batch).
+- every schedule: a learner that declares the packages it needs (`bodyschema_requires`, import
+  name -> install command) and finds one missing is `skipped` before any work, the reason
+  naming the install command (`NOT_INSTALLED`); claims can tell such cells from others.
 Every row carries the model's size `n_params` (its public `n_params_`), its iteration count
 `n_iter` (`n_iter_`) and the samples it fitted `n_fit_samples` (`n_fit_samples_`, else all).
 """
 from __future__ import annotations
 
+import importlib
 import math
 import time
 
@@ -22,12 +26,38 @@ import learners
 
 from .data import Data
 from .metrics import error_stats
+from .table import NOT_INSTALLED
 
 SCHEDULES = ("batch", "online")
 
 
 class Skipped(Exception):
     """A cell that is not run, with the reason (status `skipped`, not a failure)."""
+
+
+def missing_packages(spec: str) -> list[str]:
+    """Why the learner of `spec` cannot run here: one line per package it declares
+    (`bodyschema_requires` on its class, import name -> install command) that does not import;
+    empty when it can run (or declares nothing)."""
+    cls = learners.resolve(learners.parse_spec(spec).name)
+    out = []
+    for module, install in (getattr(cls, "bodyschema_requires", None) or {}).items():
+        try:
+            importlib.import_module(module)
+        except ImportError as exc:
+            absent = isinstance(exc, ModuleNotFoundError) and exc.name == module
+            why = "" if absent else f" (it does not import: {type(exc).__name__}: {exc})"
+            out.append(f"the package {module!r}{why}; install it with: {install}")
+    return out
+
+
+def require(spec: str) -> None:
+    """Skip (raise Skipped) a cell whose learner needs a package that is not installed: a
+    learner that cannot run says so before any work, as benchopt's solvers do."""
+    missing = missing_packages(spec)
+    if missing:
+        name = learners.parse_spec(spec).name
+        raise Skipped(f"{NOT_INSTALLED}: learner {name!r} needs " + "; ".join(missing))
 
 
 # parameter values the data fills in per cell, and the stand-in each is validated with before a

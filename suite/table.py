@@ -20,6 +20,8 @@ LEAD_COLUMNS = ["protocol", "learner", "robot", "n_train", "split", "repetition"
 TIMING_COLUMNS = ["fit_s", "predict_s", "est_fit_s"]
 STATS_AND_NOISE = (*STATS, "noise", "range")
 STATUSES = ("ok", "error", "invalid", "timeout", "out-of-memory", "crashed", "skipped")
+# how the reason of a cell skipped for a missing optional package begins (suite.schedules.require)
+NOT_INSTALLED = "optional package not installed"
 
 
 def tidy(rows: list[dict]) -> pd.DataFrame:
@@ -44,6 +46,20 @@ def ok_rows(table: pd.DataFrame, split: str | None = None, finite: bool = False,
     if finite:
         sel = sel[pd.to_numeric(sel["mean"], errors="coerce").map(math.isfinite)]
     return sel
+
+
+def not_installed(table: pd.DataFrame) -> dict[str, str]:
+    """Learners every row of which is `skipped` because an optional package is missing
+    (reason beginning with NOT_INSTALLED): learner -> the reason, which names the install
+    command."""
+    out = {}
+    if "error" not in table or "status" not in table:
+        return out
+    for learner, rows in table.groupby("learner", sort=False):
+        reasons = rows["error"].astype(object).where(rows["error"].notna(), "").astype(str)
+        if (rows["status"] == "skipped").all() and reasons.str.startswith(NOT_INSTALLED).all():
+            out[str(learner)] = reasons.iloc[0]
+    return out
 
 
 def curve(rows: pd.DataFrame, split: str, stat: str = "mean", by: str = "n_train",

@@ -45,12 +45,23 @@ def test_fig_6_5_psom_plus_inaccurate_kbm_exact(runs):
     assert kbm.max() < 1e-3 and plus["mean"].min() > 1.0
 
 
+def _xcsf_installed() -> bool:
+    try:
+        import xcsf  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+INSTALL_HINT = "pip install -e '.[xcsf]'"
+
+
 def test_cmp_has_every_learner_and_model_size(runs):
-    from protocols.cmp_fk_6dof import LEARNERS
+    from protocols.cmp_fk_6dof import SMOKE_LEARNERS, XCSF_SMOKE
 
     out, _ = runs
     t = pd.read_csv(out / "cmp-fk-6dof" / "results.csv")
-    assert set(t["learner"]) == set(LEARNERS)
+    assert set(t["learner"]) == set(SMOKE_LEARNERS)
     assert set(t["status"]) <= {"ok", "skipped"}
     for col in ("n_params", "fit_s", "predict_s"):
         assert col in t
@@ -58,9 +69,68 @@ def test_cmp_has_every_learner_and_model_size(runs):
     assert np.isfinite(done["mean"]).all() and (done["n_params"] > 0).all()
     kbm = done[done["learner"] == "kbm-llms"]["n_params"]
     assert (kbm == 3**4 * 3).all()  # smoke runs dh4: 81 control points in 3-D
-    # every learner has a finite result somewhere; skipped cells say why
-    assert set(done["learner"]) == set(LEARNERS)
-    assert not (t["status"] == "skipped").any()   # no time budget: the table is the machine's
+    # every learner has a finite result somewhere, XCSF where its optional package is installed;
+    # no time budget: nothing else is skipped (the table is the machine's)
+    runnable = set(SMOKE_LEARNERS) - (set() if _xcsf_installed() else {XCSF_SMOKE})
+    assert set(done["learner"]) == runnable
+    skipped = t[t["status"] == "skipped"]
+    assert set(skipped["learner"]) <= {XCSF_SMOKE}
+    assert skipped["error"].astype(str).str.contains(INSTALL_HINT, regex=False).all()
+
+
+@pytest.fixture
+def without_xcsf(tmp_path, monkeypatch):
+    """The package `xcsf` made unimportable, as where it is not installed (CI): a module of that
+    name first on the import path, which the spawned workers inherit, raises as a missing one
+    would."""
+    shadow = tmp_path / "shadow"
+    shadow.mkdir()
+    (shadow / "xcsf.py").write_text('raise ModuleNotFoundError("No module named \'xcsf\'", '
+                                    'name="xcsf")\n')
+    monkeypatch.syspath_prepend(str(shadow))
+    monkeypatch.delitem(__import__("sys").modules, "xcsf", raising=False)
+    return tmp_path / "out"
+
+
+def test_cmp_without_xcsf_records_skipped_cells_with_the_install_command(without_xcsf):
+    from protocols.cmp_fk_6dof import XCSF_SMOKE
+
+    out = without_xcsf
+    code = cli.main(["run", "cmp-fk-6dof", "--scale", "smoke", "--out", str(out), "--quiet",
+                     "--no-cache", "--learner", "kbm-llms", "--learner", XCSF_SMOKE])
+    assert code == 0                                   # skipped is not failed
+    t = pd.read_csv(out / "cmp-fk-6dof" / "results.csv")
+    x = t[t["learner"] == XCSF_SMOKE]
+    # every XCSF cell is there (2 sigma x 2 m x 2 splits), skipped, saying how to install it
+    assert len(x) == 8 and (x["status"] == "skipped").all() and x["mean"].isna().all()
+    assert x["error"].str.startswith("optional package not installed: learner 'xcsf' needs "
+                                     "the package 'xcsf'; install it with: " + INSTALL_HINT).all()
+    assert (t[t["learner"] == "kbm-llms"]["status"] == "ok").all()
+    manifest = json.loads((out / "cmp-fk-6dof" / "manifest.json").read_text())
+    assert manifest["failed_cells"] == 0 and manifest["skipped_cells"] == 4
+    claims = json.loads((out / "cmp-fk-6dof" / "claims.json").read_text())["claims"]
+    every = next(c for c in claims if c["id"] == "every-learner-measured")
+    assert every["reproduced"] is True                 # a missing extra does not falsify it
+    assert every["measured"]["learners_without_result"] is None
+    assert INSTALL_HINT in every["measured"]["learners_not_installed"][XCSF_SMOKE]
+    assert INSTALL_HINT in every["criterion"]
+    assert INSTALL_HINT in (out / "cmp-fk-6dof" / "summary.md").read_text()
+
+
+def test_cmp_with_xcsf_has_finite_xcsf_errors(runs):
+    pytest.importorskip("xcsf")
+    from protocols.cmp_fk_6dof import XCSF_SMOKE
+
+    out, _ = runs
+    t = pd.read_csv(out / "cmp-fk-6dof" / "results.csv")
+    x = t[t["learner"] == XCSF_SMOKE]
+    assert len(x) == 8 and (x["status"] == "ok").all()
+    assert np.isfinite(x["mean"]).all() and (x["n_params"] > 0).all()
+    # smoke: dh4, at most 500 classifiers and 20,000 trials: a coarse model, well inside the
+    # workspace's spread (measured 22-52 mm mean interpolation error)
+    assert (x[x["split"] == "intra"]["mean"] < 150).all()
+    claims = json.loads((out / "cmp-fk-6dof" / "claims.json").read_text())["claims"]
+    assert all(c["reproduced"] for c in claims)
 
 
 def test_cmp_is_deterministic_across_runs(runs, tmp_path):

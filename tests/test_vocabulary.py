@@ -9,7 +9,7 @@ from suite import claims
 from suite.compare import compare_tables, migrate, read
 from suite.metrics import error_stats
 from suite.recording import net_polygons
-from suite.table import noise_level, tidy
+from suite.table import NOT_INSTALLED, noise_level, not_installed, tidy
 
 
 def table(rows):
@@ -105,3 +105,19 @@ def test_a_legacy_table_migrates_with_identical_statistics(tmp_path):
     new.loc[0, "mean"] += 1e-12
     res = compare_tables(read(path), new)
     assert not res["stats"]["mean"]["identical"]
+
+
+def test_every_learner_measured_leaves_out_a_learner_whose_package_is_not_installed():
+    absent = f"{NOT_INSTALLED}: learner 'b' needs the package 'b'; install it with: pip install b"
+    t = table([*curve("a"), {"learner": "b", "split": "intra", "n_train": 100,
+                             "status": "skipped", "error": absent}])
+    assert not_installed(t) == {"b": absent}
+    r = claims.every_learner_measured()(t, None)
+    assert r.holds is True and r.measured["learners_not_installed"] == {"b": absent}
+    assert r.measured["skipped_cells"] is None and "b" in r.detail
+    strict = claims.every_learner_measured(ignore_not_installed=False)(t, None)
+    assert strict.holds is False and strict.measured["learners_without_result"] == ["b"]
+    # skipped for another reason (a time budget): the learner still counts, and is missing
+    t.loc[t["learner"] == "b", "error"] = "too slow: fit 1 s at m=10, predicted 10 s"
+    assert not_installed(t) == {}
+    assert claims.every_learner_measured()(t, None).holds is False
