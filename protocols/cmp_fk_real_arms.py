@@ -4,12 +4,13 @@ from suite import claims
 from suite.plotting import compare_learners
 from suite.protocol import Claim, Protocol, Scale
 
-from .cmp_fk_6dof import DELTA, LEARNERS as LEARNERS_6DOF
+from .cmp_fk_6dof import DELTA, LEARNERS as LEARNERS_6DOF, XCSF, XCSF_SMOKE
 
 # cmp-fk-6dof's learners; LWPR with inputs normalized by their range (norm_in=None: from the
 # data), as the reference library's documentation advises for inputs of different spread
 LEARNERS = tuple("lwpr:norm_in=None" if s == "lwpr" else s for s in LEARNERS_6DOF)
-LABELS = {s: s.split(":")[0] for s in LEARNERS}
+SMOKE_LEARNERS = tuple(XCSF_SMOKE if s == XCSF else s for s in LEARNERS)
+LABELS = {s: s.split(":")[0] for s in (*LEARNERS, XCSF_SMOKE)}
 ROBOTS = ["ur5e", "panda", "iiwa14"]
 
 
@@ -66,7 +67,8 @@ PROTOCOL = Protocol(
     description=("The learners of cmp-fk-6dof (KBM by LLMS, PLS-1, δ-rule with linear start and "
                  "20 passes, symmetry optimization with at most 50 iterations, PSOM and PSOM+ on "
                  "a 3^d lattice over the training box, GMR with 10 Gaussians, GPR, LWPR with "
-                 "inputs normalized by their range) on ur5e (6 DoF), panda and iiwa14 (7 DoF), "
+                 "inputs normalized by their range; XCSF when its optional package is installed, "
+                 "else its cells are skipped with the install command) on ur5e (6 DoF), panda and iiwa14 (7 DoF), "
                  "built from their manufacturers' kinematic tables; training in Θ_intra(45°) "
                  "(every joint within ±45° of zero; the data function does not clip to the "
                  "arms' own limits) with σ ∈ {0°, 2°}, noise-free tests in Θ_intra and "
@@ -83,7 +85,7 @@ PROTOCOL = Protocol(
                        fixed={"n_test": 300}),
         # smoke: the 6-DoF arm only (a symmetry fit of a 7-DoF net takes minutes)
         "smoke": Scale({"robot": ["ur5e"], "noise_deg": [2.0], "n_train": [100]},
-                       fixed={"n_test": 100}),
+                       fixed={"n_test": 100}, variants=({"learner": SMOKE_LEARNERS},)),
     },
     claims=(
         Claim("every-learner-measured", "(harness) every learner is benchmarked on every arm", "every learner has finite "
