@@ -40,6 +40,15 @@ def default_folder() -> Path:
 
 
 def _origin(name: str) -> Path | None:
+    """The source file of module `name`, or None. The project's own modules are found in the
+    repository without importing anything (find_spec imports a submodule's parent packages,
+    e.g. suite.plotting and with it matplotlib, which made a cold cache's first keys slow)."""
+    if name.split(".")[0] in PROJECT:
+        base = REPO.joinpath(*name.split("."))
+        for path in (base.with_name(base.name + ".py"), base / "__init__.py"):
+            if path.is_file():
+                return path
+        return None
     try:
         spec = importlib.util.find_spec(name)
     except (ImportError, ValueError, AttributeError):
@@ -91,6 +100,13 @@ def code_fingerprint(modules: tuple[str, ...], shallow: tuple[str, ...] = ALWAYS
     return h.hexdigest()
 
 
+@functools.lru_cache(maxsize=4096)
+def _spec_modules(spec: str) -> tuple[str, ...]:
+    """`_learner_modules`, once per spec and process (the registry's entry points are slow to
+    read: about 10 ms per call)."""
+    return tuple(_learner_modules(spec))
+
+
 def _learner_modules(spec: str) -> list[str]:
     """The modules of a learner spec's class and of learners named among its parameters."""
     import learners
@@ -111,7 +127,7 @@ def _learner_modules(spec: str) -> list[str]:
 
 
 def cell_key(cell) -> str:
-    modules = tuple(sorted({cell.data.partition(":")[0], *_learner_modules(cell.learner)}))
+    modules = tuple(sorted({cell.data.partition(":")[0], *_spec_modules(cell.learner)}))
     parts = [FORMAT, cell.protocol, cell.data, cell.schedule, cell.learner,
              repr(cell.params), cell.repetition, cell.seed, cell.record,
              code_fingerprint(modules)]

@@ -193,3 +193,24 @@ def test_an_impossible_design_matrix_is_refused_before_it_is_allocated(tmp_path)
     t = pd.read_csv(tmp_path / "fig-6.9a" / "results.csv")
     assert set(t["status"]) == {"out-of-memory"}
     assert t["error"].str.contains("would allocate at least").all()
+
+
+def test_cache_finds_project_sources_like_importlib_without_importing_them():
+    # the cache key hashes the files the cell's code imports; the project's are located in the
+    # repository (the same paths importlib's find_spec gives), without importing their packages
+    code = (
+        "import importlib.util, sys\n"
+        "from pathlib import Path\n"
+        "from suite import cache\n"
+        "names = ['suite.plotting', 'suite.plotting.illustrations', 'suite.data.kinematics',\n"
+        "         'learners.kbm.symmetry', 'robots', 'suite.plotting.no_such_module']\n"
+        "mine = [cache._origin(n) for n in names]\n"
+        "assert 'suite.plotting' not in sys.modules, 'located by importing'\n"
+        "ref = []\n"
+        "for n in names:\n"
+        "    s = importlib.util.find_spec(n)\n"
+        "    ref.append(Path(s.origin) if s and s.origin and s.origin.endswith('.py') else None)\n"
+        "assert mine == ref, (mine, ref)\n"
+        "assert mine[-1] is None and all(p is not None for p in mine[:-1])\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).parent.parent)
