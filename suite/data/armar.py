@@ -607,7 +607,7 @@ class Observed:
 
 
 CHANNELS = ("vision", "fk")
-FILL = {"measured-noise", "inbuilt-fk", "joint-range"}
+FILL = {"measured-noise", "measured-noise-per-coordinate", "inbuilt-fk", "joint-range"}
 
 
 class Pretrained:
@@ -686,7 +686,9 @@ def _prepare(p, rec, learn, coord_noise_m, seed):
         fill = {k: v for k, v in params.items() if isinstance(v, str) and v in FILL}
         for key, value in fill.items():
             if value == "measured-noise":
-                model.set_params(**{key: coord_noise_m})
+                model.set_params(**{key: float(coord_noise_m.max())})
+            elif value == "measured-noise-per-coordinate":
+                model.set_params(**{key: coord_noise_m.copy()})
             elif value == "inbuilt-fk":
                 model.set_params(**{key: cached_fk_net(rec, learn, params.get("alpha"))})
             elif value == "joint-range":
@@ -713,7 +715,8 @@ def trials(cell) -> Data:
     split, evenly spread; smoke runs), lwpr_init="fk-all" (Table 7.6: LWPR first learns the
     inbuilt FK at the configurations of all trials, every lwpr_init_every-th of them). Learner
     parameters given as 'measured-noise' become the mean per-coordinate |vision - truth| of the
-    training data (PLS-1's e_max, m), 'inbuilt-fk' the control net of `fk_control_net`
+    training data, the largest of the three (PLS-1's e_max, m), 'measured-noise-per-coordinate'
+    the three means, one per output, 'inbuilt-fk' the control net of `fk_control_net`
     (δ-rule init), 'joint-range' the range of each joint's limits (LWPR's norm_in: "the
     expected variation" of the inputs, as the library's documentation advises).
 
@@ -740,11 +743,11 @@ def trials(cell) -> Data:
         idx = split_index(rec, split, k, n_learn, cap)
         tests[split] = TestSet(rec.Q[idx], rec.mocap[idx])
     diff = rec.vision[learn] - rec.mocap[learn]
-    coord_noise_m = float(np.abs(diff).mean(axis=0).max())
+    coord_noise_m = np.abs(diff).mean(axis=0)  # per coordinate; the pooled reading is its max
     data = Data(rec.Q[learn], rec.vision[learn], tests, QUANTITY, UNIT, errors_mm,
                 noise=float(np.linalg.norm(diff, axis=1).mean() * 1000.0),
                 range=float(np.linalg.norm(np.ptp(rec.mocap[learn], axis=0)) * 1000.0),
-                columns={"coord_noise_mm": coord_noise_m * 1000.0, "n_dof": N_DOF,
+                columns={"coord_noise_mm": float(coord_noise_m.max()) * 1000.0, "n_dof": N_DOF,
                          "source": rec.source},
                 prepare=_prepare(p, rec, learn, coord_noise_m, cell.seed),
                 # LWPR leaves queries without a trustworthy receptive field unanswered (NaN):
@@ -1040,6 +1043,8 @@ THESIS = {
 VISION = "suite.data.armar:Observed:channel=vision"
 FK = "suite.data.armar:Observed:channel=fk"
 PLS = "kbm-pls:e_max=measured-noise"
+# the variant reading of Table 7.2's e_max: each coordinate's own mean |vision - truth|
+PLS_PER_COORDINATE = "kbm-pls:e_max=measured-noise-per-coordinate"
 # LWPR as the reference library's documentation advises: inputs and outputs normalized by their
 # expected variation (the range of each joint and the standard deviation of each coordinate in
 # the training data), every other hyper-parameter at the library's default (init_D 25, w_gen
@@ -1050,7 +1055,9 @@ LWPR = "lwpr:norm_in=None,norm_out=None,random_state=0"
 DELTA_REPEATS = 20
 DELTA = f"kbm-delta:init=inbuilt-fk,learning_rate=0.2,repeats={DELTA_REPEATS}"
 DELTA_SHUFFLED = f"{DELTA},shuffle=True"
-LABELS = {VISION: "vision", FK: "FK", PLS: "PLS-1", LWPR: "LWPR", DELTA: "δ-rule (recorded order)",
+LABELS = {VISION: "vision", FK: "FK", PLS: "PLS-1",
+          PLS_PER_COORDINATE: "PLS-1 (e_max per coordinate)", LWPR: "LWPR",
+          DELTA: "δ-rule (recorded order)",
           DELTA_SHUFFLED: "δ-rule (shuffled)"}
 TRIAL_SPLITS = ("T1", "T2", "T3")
 
