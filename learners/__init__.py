@@ -15,6 +15,7 @@ On a shell command line, put the whole spec in single quotes.
 from __future__ import annotations
 
 import ast
+import functools
 import importlib
 import inspect
 import json
@@ -42,8 +43,18 @@ class LearnerSpec:
 
 
 def available() -> dict[str, object]:
-    """Registered learners: name -> entry point (loaded lazily)."""
+    """Registered learners: name -> entry point (loaded lazily). The installed entry points are
+    read once per process (about 2 ms a read, and every spec parse asks);
+    `available.cache_clear()` reads them again after installing a plug-in at run time."""
+    return dict(_entry_points())
+
+
+@functools.lru_cache(maxsize=1)
+def _entry_points() -> dict[str, object]:
     return {ep.name: ep for ep in sorted(entry_points(group=GROUP), key=lambda e: e.name)}
+
+
+available.cache_clear = _entry_points.cache_clear
 
 
 def _value(text: str):

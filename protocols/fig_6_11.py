@@ -32,13 +32,19 @@ DESCRIPTION = (
     "outside a measured curve are not extrapolated.")
 
 
-def scales(single_k, decomp_k, reps, n_test):
-    """One cell per network and k (the lattice fixes the samples: n_train follows from k)."""
+def network_scale(single, decomp, single_k, decomp_k, reps, n_test):
+    """One cell per network and k: learner `single` at each k of `single_k`, `decomp` at each of
+    `decomp_k` (the data of suite.data.poses fixes the samples: n_train follows from k).
+    Figs 6.11-6.14 and Table 6.1."""
     return Scale({}, repetitions=reps, fixed={"n_test": n_test},
-                 variants=tuple({"learner": SINGLE, "network": "single", "nodes_per_dim": k}
+                 variants=tuple({"learner": single, "network": "single", "nodes_per_dim": k}
                                 for k in single_k)
-                 + tuple({"learner": DECOMP, "network": "decomposition", "nodes_per_dim": k}
+                 + tuple({"learner": decomp, "network": "decomposition", "nodes_per_dim": k}
                          for k in decomp_k))
+
+
+def scales(single_k, decomp_k, reps, n_test):
+    return network_scale(SINGLE, DECOMP, single_k, decomp_k, reps, n_test)
 
 
 SCALES = {
@@ -49,6 +55,11 @@ SCALES = {
 }
 FIXED = {"robot": "dh8", "delta_deg": 45.0, "split": 4, "n_test": 2000,
          "splits": ("intra",)}
+
+# what Figs 6.11, 6.12 and Table 6.1 share: one experiment, three readings of its table
+LATTICE = {"description": DESCRIPTION, "data": "suite.data.poses:lattice", "targets": "poses",
+           "validate": "suite.data.poses:check_params", "learners": (SINGLE, DECOMP),
+           "fixed": FIXED, "scales": SCALES}
 
 
 def figure(table, protocol, artifacts):
@@ -66,13 +77,7 @@ PROTOCOL = Protocol(
     id="fig-6.11",
     title="PSOM on a lattice: the decomposition's error falls much faster with the samples",
     thesis_ref="Fig. 6.11, section 6.3.1 (l. 2762-2800)",
-    description=DESCRIPTION,
-    data="suite.data.poses:lattice",
-    targets="poses",
-    validate="suite.data.poses:check_params",
-    learners=(SINGLE, DECOMP),
-    fixed=FIXED,
-    scales=SCALES,
+    **LATTICE,
     claims=(
         Claim("decomposition-more-precise", "the mean prediction error of the estimate using the "
               "decomposition decreases much quicker compared to the estimate of the single "

@@ -4,7 +4,7 @@ from suite import claims
 from suite.plotting.decomposition import labelled_curves
 from suite.protocol import Claim, Protocol
 
-from protocols.fig_6_11 import DECOMP, DESCRIPTION, FIXED, LABELS, LEVELS, SCALES, SINGLE
+from protocols.fig_6_11 import DECOMP, LABELS, LATTICE, LEVELS, SINGLE
 
 
 def figure(table, protocol, artifacts):
@@ -18,13 +18,7 @@ PROTOCOL = Protocol(
     title="Samples for a precision: the single network's curve is the decomposition's, doubled "
           "on the log axis",
     thesis_ref="Fig. 6.12, section 6.3.1 (l. 2800-2812)",
-    description=DESCRIPTION,
-    data="suite.data.poses:lattice",
-    targets="poses",
-    validate="suite.data.poses:check_params",
-    learners=(SINGLE, DECOMP),
-    fixed=FIXED,
-    scales=SCALES,
+    **LATTICE,
     claims=(
         Claim("log-samples-doubled", "The curve for the single network approximately equals the "
               "curve of the decomposition scaled along the ordinate by the factor of two",

@@ -2,7 +2,9 @@
 one 12-D network, PSOM on a lattice (thesis l. 2829-2832)."""
 from suite import claims
 from suite.plotting.decomposition import labelled_curves
-from suite.protocol import Claim, Protocol, Scale
+from suite.protocol import Claim, Protocol
+
+from .fig_6_11 import network_scale
 
 SINGLE = "psom:fit_mode=grid"
 TRIPLE = "decomposition:inner=psom:fit_mode=grid"
@@ -12,11 +14,7 @@ THESIS_TRIPLE = 110
 
 
 def scales(single_k, triple_k, reps, n_test):
-    return Scale({}, repetitions=reps, fixed={"n_test": n_test},
-                 variants=tuple({"learner": SINGLE, "network": "single", "nodes_per_dim": k}
-                                for k in single_k)
-                 + tuple({"learner": TRIPLE, "network": "decomposition", "nodes_per_dim": k}
-                         for k in triple_k))
+    return network_scale(SINGLE, TRIPLE, single_k, triple_k, reps, n_test)
 
 
 def figure(table, protocol, artifacts):

@@ -2,7 +2,9 @@
 links halved to 100 mm, random samples in Θ_intra(22.5°) (thesis l. 2833-2839)."""
 from suite import claims
 from suite.plotting.decomposition import labelled_curves
-from suite.protocol import Claim, Protocol, Scale
+from suite.protocol import Claim, Protocol
+
+from .fig_6_11 import network_scale
 
 SINGLE = "gmr"
 DECOMP = "decomposition:inner=gmr"
@@ -11,11 +13,7 @@ SAMPLES_PER_GAUSSIAN = 40
 
 
 def scales(single_k, decomp_k, reps, n_test):
-    return Scale({}, repetitions=reps, fixed={"n_test": n_test},
-                 variants=tuple({"learner": SINGLE, "network": "single", "nodes_per_dim": k}
-                                for k in single_k)
-                 + tuple({"learner": DECOMP, "network": "decomposition", "nodes_per_dim": k}
-                         for k in decomp_k))
+    return network_scale(SINGLE, DECOMP, single_k, decomp_k, reps, n_test)
 
 
 def figure(table, protocol, artifacts):

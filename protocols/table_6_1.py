@@ -7,8 +7,7 @@ from suite.plotting.decomposition import log_ratio_table
 from suite.protocol import Claim, Protocol
 from suite.table import curve
 
-from protocols.fig_6_11 import (DECOMP, DESCRIPTION, FIXED, LEVELS, SCALES, SINGLE,
-                                THESIS_TABLE)
+from protocols.fig_6_11 import DECOMP, LATTICE, LEVELS, SINGLE, THESIS_TABLE
 
 THESIS_RATIO = {lv: math.log(ns) / math.log(nd / 2) for lv, (ns, nd) in THESIS_TABLE.items()
                 if nd > 2 and ns > 1}
@@ -55,13 +54,7 @@ PROTOCOL = Protocol(
     id="table-6.1",
     title="ln(n_s) / ln(n_d / 2) ≈ 2 at every precision",
     thesis_ref="Table 6.1, section 6.3.1 (l. 2806-2827)",
-    description=DESCRIPTION,
-    data="suite.data.poses:lattice",
-    targets="poses",
-    validate="suite.data.poses:check_params",
-    learners=(SINGLE, DECOMP),
-    fixed=FIXED,
-    scales=SCALES,
+    **LATTICE,
     claims=(
         Claim("log-ratio-2", "The high accuracy of this relation is shown in Table. 6.1 directly "
               "on the collected data providing the strong evidence for the correctness of the "

@@ -1,10 +1,10 @@
 """Table 7.2: PLS-1 trained on each trial of the ARMAR-IIIb, evaluated on every trial (thesis
 l. 2980-3018)."""
 from suite import claims
-from suite.data.armar import (FK, LABELS, PLS, PLS_PER_COORDINATE, TableProtocol, matrix_variants,
+from suite.data.armar import (FK, LABELS, PLS, PLS_PER_COORDINATE, TableProtocol, matrix_scales,
                               table_summary)
 from suite.plotting.armar import matrix_bars
-from suite.protocol import Claim, Scale
+from suite.protocol import Claim
 
 SPLITS = ("T1", "T2", "T3")
 VARIANT = "variant: e_max per coordinate"
@@ -86,13 +86,7 @@ PROTOCOL = TableProtocol(
     data="suite.data.armar:trials",
     learners=(PLS, PLS_PER_COORDINATE),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS},
-    scales={
-        "full": Scale({}, variants=matrix_variants(PLS, PLS_PER_COORDINATE, fk=True)),
-        "quick": Scale({}, variants=matrix_variants(PLS, PLS_PER_COORDINATE, fk=True),
-                       fixed={"max_eval": 5000}),
-        "smoke": Scale({}, variants=matrix_variants(PLS, PLS_PER_COORDINATE, fk=True),
-                       fixed={"n_learn": 400, "max_eval": 500}),
-    },
+    scales=matrix_scales(PLS, PLS_PER_COORDINATE, fk=True),
     claims=(*_claims(PLS, "primary", ""), *_claims(PLS_PER_COORDINATE, VARIANT, NOTE)),
     figure=figure,
     summary=table_summary((PLS, "7.2", {"fk": FK}), (PLS_PER_COORDINATE, "7.2", {"fk": FK})),

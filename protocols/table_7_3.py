@@ -1,9 +1,9 @@
 """Table 7.3: LWPR trained on each trial of the ARMAR-IIIb, evaluated on every trial, with its
 receptive fields and misses (thesis l. 3018-3027)."""
 from suite import claims
-from suite.data.armar import LABELS, LWPR, PLS, TableProtocol, matrix_variants, table_summary
+from suite.data.armar import LABELS, LWPR, PLS, TableProtocol, matrix_scales, table_summary
 from suite.plotting.armar import matrix_bars
-from suite.protocol import Claim, Scale
+from suite.protocol import Claim
 
 SPLITS = ("T1", "T2", "T3")
 
@@ -34,12 +34,7 @@ PROTOCOL = TableProtocol(
     data="suite.data.armar:trials",
     learners=(LWPR,),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS},
-    scales={
-        "full": Scale({}, variants=matrix_variants(LWPR, PLS)),
-        "quick": Scale({}, variants=matrix_variants(LWPR, PLS), fixed={"max_eval": 5000}),
-        "smoke": Scale({}, variants=matrix_variants(LWPR, PLS),
-                       fixed={"n_learn": 400, "max_eval": 500}),
-    },
+    scales=matrix_scales(LWPR, PLS),
     claims=(
         Claim("misses-within-trial", "independently of the training set T_L^i, the number of "
               "misses over the evaluation set of the same trial T_E^i is very high with about "

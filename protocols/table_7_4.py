@@ -2,9 +2,9 @@
 l. 3029-3046)."""
 from suite import claims
 from suite.data.armar import (DELTA, DELTA_REPEATS, FK, LABELS, PLS, TableProtocol,
-                              matrix_variants, table_summary)
+                              matrix_scales, table_summary)
 from suite.plotting.armar import matrix_bars
-from suite.protocol import Claim, Scale
+from suite.protocol import Claim
 
 SPLITS = ("T1", "T2", "T3")
 
@@ -28,13 +28,7 @@ PROTOCOL = TableProtocol(
     data="suite.data.armar:trials",
     learners=(DELTA,),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS},
-    scales={
-        "full": Scale({}, variants=matrix_variants(DELTA, PLS, fk=True)),
-        "quick": Scale({}, variants=matrix_variants(DELTA, PLS, fk=True),
-                       fixed={"max_eval": 5000}),
-        "smoke": Scale({}, variants=matrix_variants(DELTA, PLS, fk=True),
-                       fixed={"n_learn": 400, "max_eval": 500}),
-    },
+    scales=matrix_scales(DELTA, PLS, fk=True),
     claims=(
         Claim("better-than-pls", "Compared to Table 7.2, the initialized incremental learning "
               "clearly outperforms the batch learning due to its greater embedded prior "

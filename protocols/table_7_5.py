@@ -2,9 +2,9 @@
 (thesis l. 3046-3066)."""
 from suite import claims
 from suite.data.armar import (DELTA, DELTA_REPEATS, DELTA_SHUFFLED, FK, LABELS, TableProtocol,
-                              matrix_variants, table_summary)
+                              matrix_scales, table_summary)
 from suite.plotting.armar import matrix_bars
-from suite.protocol import Claim, Scale
+from suite.protocol import Claim
 
 SPLITS = ("T1", "T2", "T3")
 
@@ -27,13 +27,7 @@ PROTOCOL = TableProtocol(
     data="suite.data.armar:trials",
     learners=(DELTA_SHUFFLED,),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS},
-    scales={
-        "full": Scale({}, variants=matrix_variants(DELTA_SHUFFLED, DELTA, fk=True)),
-        "quick": Scale({}, variants=matrix_variants(DELTA_SHUFFLED, DELTA, fk=True),
-                       fixed={"max_eval": 5000}),
-        "smoke": Scale({}, variants=matrix_variants(DELTA_SHUFFLED, DELTA, fk=True),
-                       fixed={"n_learn": 400, "max_eval": 500}),
-    },
+    scales=matrix_scales(DELTA_SHUFFLED, DELTA, fk=True),
     claims=(
         Claim("better-than-recorded-order", "successive observations differ significantly which "
               "has a positive effect on the adaptation", "lower mean error than the recorded "

@@ -1,9 +1,9 @@
 """Table 7.6: LWPR initialized with data of the inbuilt FK at the configurations of all trials,
 then trained as in Table 7.3 (thesis l. 3066-3080)."""
 from suite import claims
-from suite.data.armar import FK, LABELS, LWPR, TableProtocol, matrix_variants, table_summary
+from suite.data.armar import FK, LABELS, LWPR, TableProtocol, matrix_scales, table_summary
 from suite.plotting.armar import matrix_bars
-from suite.protocol import Claim, Scale
+from suite.protocol import Claim
 
 SPLITS = ("train", "T1", "T2", "T3")
 EVAL = ("T1", "T2", "T3")
@@ -30,13 +30,8 @@ PROTOCOL = TableProtocol(
     learners=(LWPR,),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS, "lwpr_init": "fk-all",
            "lwpr_init_every": INIT_EVERY},
-    scales={
-        "full": Scale({}, variants=matrix_variants(LWPR, fk=True)),
-        "quick": Scale({}, variants=matrix_variants(LWPR, fk=True),
-                       fixed={"max_eval": 5000, "lwpr_init_every": 8}),
-        "smoke": Scale({}, variants=matrix_variants(LWPR, fk=True),
-                       fixed={"n_learn": 400, "max_eval": 500, "lwpr_init_every": 64}),
-    },
+    scales=matrix_scales(LWPR, fk=True, quick={"lwpr_init_every": 8},
+                         smoke={"lwpr_init_every": 64}),
     claims=(
         Claim("misses-below-1pct", "Now the miss rate over the evaluation data is below 1%.",
               "misses below 1 % on every evaluation set and on the training data, for every "

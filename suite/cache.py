@@ -100,13 +100,6 @@ def code_fingerprint(modules: tuple[str, ...], shallow: tuple[str, ...] = ALWAYS
     return h.hexdigest()
 
 
-@functools.lru_cache(maxsize=4096)
-def _spec_modules(spec: str) -> tuple[str, ...]:
-    """`_learner_modules`, once per spec and process (the registry's entry points are slow to
-    read: about 10 ms per call)."""
-    return tuple(_learner_modules(spec))
-
-
 def _learner_modules(spec: str) -> list[str]:
     """The modules of a learner spec's class and of learners named among its parameters."""
     import learners
@@ -127,7 +120,7 @@ def _learner_modules(spec: str) -> list[str]:
 
 
 def cell_key(cell) -> str:
-    modules = tuple(sorted({cell.data.partition(":")[0], *_spec_modules(cell.learner)}))
+    modules = tuple(sorted({cell.data.partition(":")[0], *_learner_modules(cell.learner)}))
     parts = [FORMAT, cell.protocol, cell.data, cell.schedule, cell.learner,
              repr(cell.params), cell.repetition, cell.seed, cell.record,
              code_fingerprint(modules)]

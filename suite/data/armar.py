@@ -77,7 +77,7 @@ from robots import armar3
 
 from ..io import atomic_path
 from ..metrics import euclidean_errors
-from ..protocol import Protocol, UsageError
+from ..protocol import Protocol, Scale, UsageError
 from . import Data, TestSet
 
 QUANTITY, UNIT = "position error", "mm"
@@ -1068,6 +1068,17 @@ def matrix_variants(*learners, fk: bool = False, **params) -> tuple[dict, ...]:
     out = tuple({"learner": spec, "train_trial": k, **params} for spec in learners
                 for k in (1, 2, 3))
     return out + (({"learner": FK, "splits": TRIAL_SPLITS},) if fk else ())
+
+
+def matrix_scales(*learners, fk: bool = False, quick=None, smoke=None) -> dict:
+    """The scales of a train-set x test-set table over `learners` (see `matrix_variants`):
+    full, quick (at most 5,000 test samples per split) and smoke (400 training samples, 500 test
+    samples per split); `quick` and `smoke` add fixed parameters of a protocol's own."""
+    variants = matrix_variants(*learners, fk=fk)
+    return {"full": Scale({}, variants=variants),
+            "quick": Scale({}, variants=variants, fixed={"max_eval": 5000, **(quick or {})}),
+            "smoke": Scale({}, variants=variants,
+                           fixed={"n_learn": 400, "max_eval": 500, **(smoke or {})})}
 
 
 # ---------------------------------------------------------------------------- summaries
