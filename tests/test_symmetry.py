@@ -214,3 +214,74 @@ def test_fig_6_6_cell_wall_time(per_vertex):
           f"{model.n_iter_} iterations; "
           f"extrapolation {mean_error_mm(llms, Qx, Yx):.1f} mm (LLMS) -> "
           f"{mean_error_mm(model, Qx, Yx):.1f} mm")
+
+
+def normal_equations(d, m, seed, sigma=SIGMA, nu=0.5):
+    """The Gauss-Newton system of a noisy dh<d> fit at its LLMS start: the objective, the
+    sparse J, the gradients E, the dense N (the oracle) and b = -g."""
+    from learners.kbm import symmetry
+    Q, Y, _, _ = noisy_cell(d, m, seed=seed)
+    est = KBMSymmetry()
+    Yn = (Y - Y.mean(0)) / np.ptp(Y - Y.mean(0))
+    B = est._design(Q - Q.mean(0))
+    obj = symmetry._Objective(B, Yn, d, est.alpha, nu)
+    J, _, _, g, E = obj._linearize(symmetry._llms(B, Yn))
+    return obj, J, E, obj._normal_matrix(J, 3), -g
+
+
+def test_capacitance_is_the_dense_woodbury_matrix():
+    from learners.kbm import symmetry
+    obj, J, E, _, _ = normal_equations(4, 200, seed=11)
+    V = obj.n_vertices
+    Ginv = np.linalg.inv(obj._gram())
+    K = symmetry._capacitance(Ginv, obj.tri, E, 1.0 / obj.w_sym)
+    Jd = J.toarray()
+    oracle = np.eye(len(Jd)) / obj.w_sym + sum(
+        Jd[:, k * V:(k + 1) * V] @ Ginv @ Jd[:, k * V:(k + 1) * V].T for k in range(3))
+    assert K.flags.f_contiguous  # LAPACK factors it in place
+    low = np.tril_indices(len(K))
+    assert np.abs(K[low] - oracle[low]).max() < 1e-12 * np.abs(oracle).max()
+
+
+@pytest.mark.parametrize("d, m", [(4, 200), (5, 600)])
+def test_woodbury_solve_equals_the_dense_cholesky(d, m):
+    from learners.kbm import symmetry
+    obj, J, E, N, b = normal_equations(d, m, seed=12)
+    eps = N[0, 0] - obj._gram()[0, 0] - obj.w_sym * (J.T @ J)[0, 0]  # the damping on N's diagonal
+    x = symmetry._Woodbury(obj._gram(), 3, obj.tri, obj.w_sym).solve(J, E, b, eps)
+    dense = np.linalg.solve(N, b)
+    assert np.linalg.norm(N @ x - b) <= 1e-13 * np.linalg.norm(b)
+    # two backward-stable solves agree to the conditioning of N (1e7 to 1e10 here)
+    bound = 100 * np.linalg.cond(N) * np.finfo(float).eps
+    assert np.linalg.norm(x - dense) < min(bound, 1e-4) * np.linalg.norm(dense)
+
+
+def test_woodbury_fit_follows_the_cholesky_fit():
+    """The same iterations to round-off: equal loss curves while the fit is well-conditioned,
+    the same end within the spread the fit's amplification of round-off allows."""
+    Q, Y, Qx, _ = noisy_cell(4, 200, seed=13)
+    a = KBMSymmetry(nu=0.5, max_iter=30, solver="cholesky").fit(Q, Y)
+    b = KBMSymmetry(nu=0.5, max_iter=30, solver="woodbury").fit(Q, Y)
+    assert b.solver_ == "woodbury" and b.n_dense_solves_ == 0 and a.n_dense_solves_ > 10
+    assert (np.abs(b.loss_curve_[:8] - a.loss_curve_[:8]) < 1e-6 * a.loss_curve_[:8]).all()
+    assert abs(b.loss_curve_[-1] - a.loss_curve_[-1]) < 0.05 * a.loss_curve_[-1]
+    assert KBMSymmetry(max_iter=2).fit(Q, Y).solver_ == "woodbury"  # auto, m >= 3**d
+
+
+def test_auto_solver_is_dense_without_enough_samples_or_conditioning():
+    Q, Y, _, _ = noisy_cell(4, 60, seed=14)       # 60 samples, 81 vertices: B^T B singular
+    model = KBMSymmetry(max_iter=3).fit(Q, Y)
+    assert model.solver_ == "cholesky" and model.n_dense_solves_ > 0
+    Q, Y, _, _ = noisy_cell(4, 200, seed=14)
+    Q[:, 3] *= 1e-4                                  # joint 4 barely moves: cond(B^T B) ~ 1e16
+    model = KBMSymmetry(max_iter=3, solver="woodbury").fit(Q, Y)
+    assert model.solver_ == "cholesky" and model.n_dense_solves_ > 0
+
+
+def test_fit_memory_counts_the_solver_it_will_use():
+    est = KBMSymmetry()
+    base = KBMLeastSquares().fit_memory(2500, 7, 3)
+    dense = est.fit_memory(2000, 7, 3) - KBMLeastSquares().fit_memory(2000, 7, 3)
+    assert dense == 2 * 8 * 6561 ** 2                       # fewer samples than 3^7: Cholesky
+    n_res = 2 * (3 ** 7 - 2 ** 7)
+    assert est.fit_memory(2500, 7, 3) - base == 8 * (3 * n_res * 2187 + n_res ** 2 + 2187 ** 2)

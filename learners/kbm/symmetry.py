@@ -34,6 +34,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
+from numba import njit
 from sklearn.utils._param_validation import Interval, StrOptions
 
 from ..linear import ALPHA
@@ -46,13 +47,26 @@ __all__ = ["KBMSymmetry", "triangles", "isosceles_triangles", "symmetry_residues
 
 METHODS = ("gauss-newton", "steepest-descent")
 INITS = ("llms", "linear")
-SOLVERS = ("auto", "cholesky", "lsmr")
+SOLVERS = ("auto", "cholesky", "woodbury", "lsmr")
 STEP_RULES = ("refuse-uphill", "as-printed")
 
-# Dense normal equations are (3**d n_out)^2: 38 MB and ~0.25 s per Cholesky on one core at d = 6
-# with three outputs (Fig. 6.6), 344 MB at d = 7. Above this many parameters the "auto" solver
-# switches to LSMR, which never forms them but makes less progress per iteration.
+# Dense normal equations are (3**d n_out)^2: 38 MB and ~0.08 s per Cholesky on one core at d = 6
+# with three outputs (Fig. 6.6), 344 MB and ~2 s at d = 7. Above this many parameters the "auto"
+# solver switches to LSMR, which never forms them but makes less progress per iteration.
 DENSE_MAX_PARAMS = 6561
+# The Woodbury solve (see _Woodbury) stops conjugate gradients at this relative residual of the
+# normal equations, below what the dense Cholesky leaves (~1e-15), and falls back to the dense
+# solve if it is not reached in PCG_MAXITER iterations (it takes 3-14 at d = 6).
+PCG_TOL = 1e-14
+PCG_MAXITER = 50
+EPS = np.finfo(float).eps
+# Below this reciprocal condition number of B^T B (LAPACK's 1-norm estimate) the Woodbury
+# preconditioner is useless and the fit solves densely. Samples in +-45 deg: dh6 with 1000
+# samples 1e-10 and 2187 samples 1e-9, where PCG converges in 3-16 iterations; Panda, iiwa14 and
+# dh7 with 2500 samples for 2187 vertices 3e-13 to 5e-13, where PCG diverged.
+WOODBURY_MIN_RCOND = 1e-11
+# A fit whose Woodbury solve has failed this many steps in a row solves the rest densely.
+WOODBURY_MAX_FAILURES = 3
 # Inexact Gauss-Newton: a truncated LSMR solve is still a descent direction of the linearized
 # loss, and the line search catches the rest. At d = 5 (dh5, 486 noisy samples, 150 iterations)
 # stopping at a relative normal-equation residual of 1e-4 ended at the same loss as 1e-10
@@ -188,6 +202,122 @@ def _llms(B, Y):
     return B.T @ (U[:, keep] @ ((U[:, keep].T @ Y) / w[keep, None]))
 
 
+@njit(cache=True)
+def _capacitance(Ginv, tri, E, diag):
+    """K = diag I + sum_k J_k Ginv J_k^T (n_res, n_res), J_k the block of the symmetry Jacobian
+    for coordinate k: row i has 3 entries E[i, :, k], at the vertices of triangle i mod n_tri
+    (rows are the r_delta of every triangle, then the r_alpha). Returned Fortran-ordered with
+    only its lower triangle filled, as LAPACK's Cholesky reads it.
+
+    First TT[k, v] = (J_k Ginv)[:, v], the entries of vertex v in every row (Ginv is symmetric:
+    three entries of row v of Ginv per row of J_k); then column j of K sums three rows of TT
+    per coordinate. Every inner loop runs over the residues, contiguous."""
+    n_res, _, n_out = E.shape
+    n_tri, n_vert = tri.shape[0], Ginv.shape[0]
+    idx = np.empty((3, n_res), np.int64)
+    Ek = np.empty((n_out, 3, n_res))
+    for i in range(n_res):
+        for a in range(3):
+            idx[a, i] = tri[i % n_tri, a]
+            for k in range(n_out):
+                Ek[k, a, i] = E[i, a, k]
+    TT = np.empty((n_out, n_vert, n_res))
+    for v in range(n_vert):
+        row = Ginv[v]
+        for k in range(n_out):
+            e0, e1, e2, out = Ek[k, 0], Ek[k, 1], Ek[k, 2], TT[k, v]
+            for i in range(n_res):
+                out[i] = e0[i] * row[idx[0, i]] + e1[i] * row[idx[1, i]] + e2[i] * row[idx[2, i]]
+    Kt = np.empty((n_res, n_res))  # row j of Kt is column j of K: K = Kt.T, Fortran-ordered
+    for j in range(n_res):
+        col = Kt[j]
+        col[j:] = 0.0
+        for k in range(n_out):
+            a0, a1, a2 = TT[k, idx[0, j]], TT[k, idx[1, j]], TT[k, idx[2, j]]
+            e0, e1, e2 = Ek[k, 0, j], Ek[k, 1, j], Ek[k, 2, j]
+            for i in range(j, n_res):
+                col[i] += e0 * a0[i] + e1 * a1[i] + e2 * a2[i]
+        col[j] += diag
+    return Kt.T
+
+
+class _Woodbury:
+    """The Gauss-Newton normal equations N x = b, N = kron(I, G) + w J^T J + eps I, solved
+    without factoring N.
+
+    G = w_data B^T B is fixed for the whole fit and J has only 2 (3**d - 2**d) rows (2 * 665
+    against 2187 parameters at d = 6), so N is a fixed block-diagonal part plus a low-rank
+    change. With D = kron(I, G + eps0 I) factored once per fit, Woodbury's identity
+        (D + w J^T J)^-1 = D^-1 - D^-1 J^T K^-1 J D^-1,   K = I / w + J D^-1 J^T,
+    needs per step only the capacitance K (assembled from the sparse J in O(n_res^2 + n_res V),
+    no matrix product) and its Cholesky factor: n_res^3 / 3 flops against (3**d n_out)^3 / 3 (0.23
+    against 3.5 GFLOP at d = 6). Rounding in D^-1 (cond G ~ 1e8) and K (~1e9) and the part of
+    the damping eps that differs from eps0 make this an approximate inverse, so it
+    preconditions conjugate gradients on the exact N until the residual is as small as the dense
+    solve's.
+    The solution is the dense solve's to within the conditioning of N; the fit amplifies that
+    difference (see `make bench`), so results differ from the dense solver's at that level.
+    """
+
+    def __init__(self, G, n_out, tri, w_sym):
+        V = len(G)
+        self.G, self.n_out, self.tri, self.w_sym = G, n_out, tri, w_sym
+        self.eps0 = 1e-12 * np.trace(G) / V
+        D = G + self.eps0 * np.eye(V)
+        self.norm_G = float(np.abs(D).sum(0).max())  # |D|_1 >= |D|_2, D is symmetric
+        factor = scipy.linalg.cho_factor(D, lower=True, check_finite=False)
+        rcond, info = scipy.linalg.lapack.dpocon(factor[0], self.norm_G, uplo="L")
+        if info != 0 or not rcond >= WOODBURY_MIN_RCOND:
+            raise np.linalg.LinAlgError(f"B^T B too ill-conditioned for Woodbury (rcond {rcond:.1e})")
+        Ginv = scipy.linalg.cho_solve(factor, np.eye(V), check_finite=False)
+        self.Ginv = 0.5 * (Ginv + Ginv.T)
+
+    def solve(self, J, E, b, eps):
+        """x with N x = b, or None if the capacitance is not positive definite or conjugate
+        gradients do not converge (the caller then solves densely)."""
+        n_out, V = self.n_out, len(self.G)
+        K = _capacitance(self.Ginv, self.tri, E, 1.0 / self.w_sym)
+        try:
+            factor = scipy.linalg.cho_factor(K, lower=True, overwrite_a=True, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+        JT = J.T.tocsr()
+
+        def d_inverse(r):  # kron(I, Ginv) r
+            return (self.Ginv @ r.reshape(n_out, V).T).T.ravel()
+
+        def precondition(r):
+            y = d_inverse(r)
+            return y - d_inverse(JT @ scipy.linalg.cho_solve(factor, J @ y, check_finite=False))
+
+        def normal(x):
+            return (self.G @ x.reshape(n_out, V).T).T.ravel() + self.w_sym * (JT @ (J @ x)) \
+                + eps * x
+
+        # Converged: a residual of PCG_TOL |b|, or one at the rounding of N x itself
+        # (machine epsilon |N| |x|, |N| bounded by |G|_1 + w |J|_F^2 + eps), which is what
+        # the dense solve leaves when N is ill-conditioned.
+        norm_N = self.norm_G + self.w_sym * float((E * E).sum()) + eps
+        norm_b = np.linalg.norm(b)
+        x = precondition(b)
+        r = b - normal(x)
+        z = precondition(r)
+        p, rz = z, r @ z
+        for _ in range(PCG_MAXITER):
+            res = np.linalg.norm(r)
+            if not res > max(PCG_TOL * norm_b, EPS * norm_N * np.linalg.norm(x)):
+                return x
+            if not res < 1e3 * norm_b:  # the preconditioner is no approximate inverse
+                return None
+            q = normal(p)
+            step = rz / (p @ q)
+            x, r = x + step * p, r - step * q
+            z = precondition(r)
+            rz, rz_old = r @ z, rz
+            p = z + (rz / rz_old) * p
+        return None
+
+
 class _Objective:
     """The weighted loss of Eq. 4.13 on normalized data and its Gauss-Newton/gradient steps."""
 
@@ -199,6 +329,10 @@ class _Objective:
         self.n_vertices = B.shape[1]
         self._data_gram = None
         self._col_norms = None
+        self._woodbury = None  # set up by the first Woodbury step; False: B^T B ill-conditioned
+        self._woodbury_failures = 0
+        self.woodbury_refused = False
+        self.n_dense = 0  # Gauss-Newton steps solved by the dense Cholesky
 
     def loss(self, C):
         r_d, r_a = _triangle_terms(C, self.tri, self.alpha, grad=False)
@@ -211,35 +345,62 @@ class _Objective:
         R = self.B @ C - self.Y
         # half the loss gradient, coordinate-major like the columns of J
         g = self.w_data * (self.B.T @ R).T.ravel() + self.w_sym * (J.T @ np.concatenate([r_d, r_a]))
-        return J, np.concatenate([r_d, r_a]), R, g
+        return J, np.concatenate([r_d, r_a]), R, g, np.concatenate([g_d, g_a])
 
     def steepest_descent(self, C):
         return -self._linearize(C)[3].reshape(C.shape[1], -1).T
 
     def gauss_newton(self, C, solver):
-        J, r, R, g = self._linearize(C)
+        J, r, R, g, E = self._linearize(C)
         n_out = C.shape[1]
-        if solver == "cholesky":
-            step = self._dense_step(J, g, n_out)
-        else:
+        if solver == "lsmr":
             step = self._lsmr_step(J, r, R, n_out)
+        else:  # "cholesky", and "woodbury" where its solve fails
+            step = self._woodbury_step(J, E, g, n_out) if solver == "woodbury" else None
+            if step is None:
+                step = self._dense_step(J, g, n_out)
         return step.reshape(n_out, -1).T
+
+    def _gram(self):
+        if self._data_gram is None:
+            self._data_gram = self.w_data * (self.B.T @ self.B)  # fixed: formed once per fit
+        return self._data_gram
+
+    def _damping(self, N_trace, size):
+        # A whisper of damping keeps N positive definite when samples and constraints leave a
+        # direction of the net unobserved (fewer samples than vertices, similarity invariance).
+        return 1e-12 * N_trace / size + 1e-300
+
+    def _woodbury_step(self, J, E, g, n_out):
+        G = self._gram()
+        if self._woodbury is None:
+            try:
+                self._woodbury = _Woodbury(G, n_out, self.tri, self.w_sym)
+            except (np.linalg.LinAlgError, ValueError):  # B^T B ill-conditioned: solve densely
+                self._woodbury, self.woodbury_refused = False, True
+        if self._woodbury is False:
+            return None
+        # the same damping as the dense N's: trace(w J^T J) is w |J|_F^2
+        eps = self._damping(n_out * np.trace(G) + self.w_sym * float((E * E).sum()), n_out * len(G))
+        step = self._woodbury.solve(J, E, -g, eps)
+        self._woodbury_failures = 0 if step is not None else self._woodbury_failures + 1
+        if self._woodbury_failures >= WOODBURY_MAX_FAILURES:
+            self._woodbury = False
+        return step
 
     def _normal_matrix(self, J, n_out):
         V = self.n_vertices
-        if self._data_gram is None:
-            self._data_gram = self.w_data * (self.B.T @ self.B)  # fixed: formed once per fit
+        self._gram()
         S = (J.T @ J).tocoo()
         N = np.zeros((V * n_out, V * n_out))
         for k in range(n_out):  # the data block is kron(I, B^T B): one copy per coordinate
             N[k * V:(k + 1) * V, k * V:(k + 1) * V] = self._data_gram
         N[S.row, S.col] += self.w_sym * S.data
-        # A whisper of damping keeps N positive definite when samples and constraints leave a
-        # direction of the net unobserved (fewer samples than vertices, similarity invariance).
-        N[np.diag_indices_from(N)] += 1e-12 * np.trace(N) / len(N) + 1e-300
+        N[np.diag_indices_from(N)] += self._damping(np.trace(N), len(N))
         return N
 
     def _dense_step(self, J, g, n_out):
+        self.n_dense += 1
         N = self._normal_matrix(J, n_out)
         try:
             # The dominant cost of a fit (about 90 % at d = 6, m = 2187 on a quiet core, where
@@ -275,6 +436,13 @@ class _Objective:
         rhs = -np.concatenate([sd * R.T.ravel(), ss * r])
         z = scipy.sparse.linalg.lsmr(A, rhs, atol=LSMR_TOL, btol=LSMR_TOL, maxiter=LSMR_MAXITER)[0]
         return D * z
+
+
+def _auto_solver(n_samples: int, n_dof: int, n_out: int) -> str:
+    n_par = 3 ** int(n_dof) * int(n_out)
+    if n_par > DENSE_MAX_PARAMS:
+        return "lsmr"
+    return "woodbury" if n_samples >= 3 ** int(n_dof) else "cholesky"
 
 
 class KBMSymmetry(KBMBase):
@@ -313,12 +481,19 @@ class KBMSymmetry(KBMBase):
         the data term no longer depends on units); joint angles centred on their mean. The
         fitted `control_points_` are mapped back exactly, so they mean what they mean for every
         KBM.
-    solver : {"auto", "cholesky", "lsmr"}, default "auto"
+    solver : {"auto", "cholesky", "woodbury", "lsmr"}, default "auto"
         Linear solve of a Gauss-Newton step: "cholesky" forms the normal equations (dense,
-        because B^T B is dense; the symmetry block J^T J is built sparse and added); "lsmr" runs
-        up to 100 LSMR iterations on the stacked Jacobian (the sparse symmetry block and B as an
-        operator) and never forms the normal equations; "auto" takes "cholesky" up to 6561
-        parameters (3**d n_out; d = 7 with three outputs) and "lsmr" beyond.
+        because B^T B is dense; the symmetry block J^T J is built sparse and added) and factors
+        them; "woodbury" factors B^T B once per fit and per step only a matrix the size of the
+        symmetry residues, preconditioning conjugate gradients on the same normal equations
+        (0.4 times the time of "cholesky" at d = 6, a quarter at d = 7; it needs
+        n_samples >= 3**d, and a step it cannot solve to 1e-14 is solved by "cholesky"); "lsmr"
+        runs up to 100 LSMR iterations on the stacked Jacobian (the sparse symmetry block and B
+        as an operator) and never forms the normal equations; "auto" takes "woodbury" up to 6561
+        parameters (3**d n_out; d = 7 with three outputs) when n_samples >= 3**d, "cholesky" up
+        to 6561 with fewer samples, and "lsmr" beyond. The dense and Woodbury solves agree to
+        the conditioning of the normal equations (~1e-10 relative at d = 6), which the fit
+        amplifies: fits with the two differ by up to ~1 mm at d = 6 with noisy data.
     keep_history : bool, default False
         Store the control net after every iteration in `history_` (for recordings).
     step_rule : {"refuse-uphill", "as-printed"}, default "refuse-uphill"
@@ -337,6 +512,10 @@ class KBMSymmetry(KBMBase):
     n_triangles_ : 3**n_dof - 2**n_dof, the constrained triangles.
     theta_mean_, y_mean_ : (n_dof,), (n_outputs,) and y_scale_ : float, the normalization.
     step_size_ : the step factor v at the end.
+    solver_ : the solver the fit used ("auto" resolved; "woodbury" becomes "cholesky" when
+        B^T B is too ill-conditioned for it, so that every step was solved densely).
+    n_dense_solves_ : Gauss-Newton steps solved by the dense Cholesky (with "woodbury": the
+        steps it could not solve).
     history_ : list of n_iter_ + 1 nets (3**n_dof, n_outputs) in the units of y, the first the
         starting net; only when keep_history.
     """
@@ -394,7 +573,7 @@ class KBMSymmetry(KBMBase):
         obj = _Objective(B, Yn, d, self.alpha, float(self.nu))
         solver = self.solver
         if solver == "auto":
-            solver = "cholesky" if C.size <= DENSE_MAX_PARAMS else "lsmr"
+            solver = _auto_solver(len(X), d, Y.shape[1])
 
         def world(net):
             return shift_control_net(net * y_scale + y_mean, theta_mean, self.alpha)
@@ -428,17 +607,24 @@ class KBMSymmetry(KBMBase):
         self.n_triangles_ = len(obj.tri)
         self.theta_mean_, self.y_mean_, self.y_scale_ = theta_mean, y_mean, y_scale
         self.step_size_ = v
+        self.solver_ = "cholesky" if solver == "woodbury" and obj.woodbury_refused else solver
+        self.n_dense_solves_ = obj.n_dense
         if history is not None:
             self.history_ = history
         return self
 
     def fit_memory(self, n_samples: int, n_features: int, n_outputs: int = 1) -> int:
         """Bytes a fit allocates at least: the design matrix and, with the dense solver, the
-        Gauss-Newton normal matrix (3**d n_outputs)^2 and the copies its factorization makes."""
-        n_par = 3 ** int(n_features) * int(n_outputs)
-        dense = self.solver == "cholesky" or (self.solver == "auto" and n_par <= DENSE_MAX_PARAMS)
-        return super().fit_memory(n_samples, n_features, n_outputs) + (2 * 8 * n_par ** 2
-                                                                       if dense else 0)
+        Gauss-Newton normal matrix (3**d n_outputs)^2 and the copy its factorization makes;
+        with the Woodbury solver the inverse of B^T B, the rows J_k (B^T B)^-1 and the
+        capacitance matrix (n_res = 2 (3**d - 2**d) residues)."""
+        d, n_out = int(n_features), int(n_outputs)
+        V, n_res = 3 ** d, 2 * (3 ** d - 2 ** d)
+        solver = self.solver
+        if solver == "auto":
+            solver = _auto_solver(n_samples, d, n_out)
+        extra = {"cholesky": 2 * (V * n_out) ** 2, "woodbury": n_out * n_res * V + n_res ** 2 + V ** 2}
+        return super().fit_memory(n_samples, n_features, n_outputs) + 8 * extra.get(solver, 0)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()

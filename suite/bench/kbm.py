@@ -152,27 +152,45 @@ def bench_kbm_symmetry() -> None:
     robot = robots.load("dh6")
     Q = rng.uniform(-math.pi / 4, math.pi / 4, (3 * 729, 6))
     Y = robot.fk(Q + rng.normal(0, math.radians(2), Q.shape))
+    Qt = rng.uniform(-math.pi / 4, math.pi / 4, (1000, 6))
 
-    def fit():
+    def fit(solver):
         t0 = time.perf_counter()
-        model = KBMSymmetry(nu=0.5, max_iter=150).fit(Q, Y)
+        model = KBMSymmetry(nu=0.5, max_iter=150, solver=solver).fit(Q, Y)
         return time.perf_counter() - t0, model
 
-    t_fit, model = fit()
+    KBMSymmetry(max_iter=1).fit(Q[:800], Y[:800])  # compiles the Woodbury kernel
+    t_dense, dense = fit("cholesky")
+    t_fit, model = fit("auto")
     # A Gauss-Newton direction is solved on the first iteration and after every accepted step.
-    loss = model.loss_curve_
-    n_solves = 1 + int((loss[1:-1] < loss[:-2]).sum())
+    n_solves = 1 + int((dense.loss_curve_[1:-1] < dense.loss_curve_[:-2]).sum())
     n = model.control_points_.size
     A = rng.normal(size=(n, n))
     N = A @ A.T + n * np.eye(n)
     t_chol = best_of(lambda: scipy.linalg.cho_factor(N, check_finite=False), 3)
     t_gemm = best_of(lambda: A @ A, 3)
-    print(f"kbm-symmetry, one full-scale Fig 6.6 cell (dh6, m = 2187, sigma = 2 deg, nu = 0.5): "
-          f"{t_fit:.1f} s for {model.n_iter_} iterations, {n_solves} Gauss-Newton solves")
-    print(f"  dominant cost, the Cholesky factor of the {n} x {n} normal matrix: {t_chol:.3f} s "
+    print(f"kbm-symmetry, one full-scale Fig 6.6 cell (dh6, m = 2187, sigma = 2 deg, nu = 0.5, "
+          f"150 iterations): the dense Cholesky solver {t_dense:.1f} s for {n_solves} "
+          f"Gauss-Newton solves")
+    print(f"  its dominant cost, the Cholesky factor of the {n} x {n} normal matrix: {t_chol:.3f} s "
           f"({n ** 3 / 3 / t_chol / 1e9:.1f} GFLOP/s; the BLAS's matrix product "
           f"{2 * n ** 3 / t_gemm / 1e9:.1f} GFLOP/s, ratio {t_gemm / 6 / t_chol:.2f}); times the "
-          f"solves {n_solves * t_chol:.1f} s = {n_solves * t_chol / t_fit:.0%} of the fit")
+          f"solves {n_solves * t_chol:.1f} s = {n_solves * t_chol / t_dense:.0%} of the fit")
+
+    # The default solver, Woodbury: per step the capacitance matrix of the residues and its factor.
+    obj = symmetry._Objective(*model_data(model, Q, Y), 6, model.alpha, 0.5)
+    J, _, _, g, E = obj._linearize(symmetry._llms(obj.B, obj.Y))
+    wood = symmetry._Woodbury(obj._gram(), 3, obj.tri, obj.w_sym)
+    t_cap = best_of(lambda: symmetry._capacitance(wood.Ginv, obj.tri, E, 1.0 / obj.w_sym), 3)
+    K = symmetry._capacitance(wood.Ginv, obj.tri, E, 1.0 / obj.w_sym)
+    t_kchol = best_of(lambda: scipy.linalg.cho_factor(K, lower=True, check_finite=False), 3)
+    print(f"  the default solver ({model.solver_}): {t_fit:.1f} s, ratio {t_fit / t_dense:.2f} to the "
+          f"dense solver (target <= 0.5), {model.n_dense_solves_} steps solved densely; per step "
+          f"the {len(K)} x {len(K)} capacitance matrix {t_cap * 1e3:.1f} ms and its Cholesky "
+          f"factor {t_kchol * 1e3:.1f} ms, then preconditioned CG on the normal equations")
+    diff = np.abs(model.predict(Qt) - dense.predict(Qt)).max() * 1e3
+    print(f"  the two fits end at loss {model.loss_curve_[-1]:.6g} and {dense.loss_curve_[-1]:.6g}, "
+          f"predictions differ by up to {diff:.3g} mm (the round-off the fit amplifies, below)")
 
     # How much the fit amplifies round-off: the same fit with each normal matrix perturbed by
     # one part in 1e15 (a different BLAS, thread count or factorization rounds that much).
@@ -186,14 +204,19 @@ def bench_kbm_symmetry() -> None:
 
     symmetry._Objective._normal_matrix = perturbed
     try:
-        _, other = fit()
+        _, other = fit("cholesky")
     finally:
         symmetry._Objective._normal_matrix = normal
-    Qt = rng.uniform(-math.pi / 4, math.pi / 4, (1000, 6))
-    diff = np.abs(model.predict(Qt) - other.predict(Qt)).max() * 1e3
-    print(f"  round-off: with each normal matrix perturbed by 1e-15 relative the final loss is "
-          f"{other.loss_curve_[-1]:.6g} instead of {loss[-1]:.6g}, predictions differ by up to "
-          f"{diff:.3g} mm")
+    diff = np.abs(dense.predict(Qt) - other.predict(Qt)).max() * 1e3
+    print(f"  round-off: with each dense normal matrix perturbed by 1e-15 relative the final loss "
+          f"is {other.loss_curve_[-1]:.6g} instead of {dense.loss_curve_[-1]:.6g}, predictions "
+          f"differ by up to {diff:.3g} mm")
+
+
+def model_data(model, Q, Y):
+    """The normalized design matrix and outputs a KBMSymmetry fit works on (Eq. 4.20/4.21)."""
+    Yc = Y - Y.mean(0)
+    return model._design(Q - Q.mean(0)), Yc / float(Yc.max() - Yc.min())
 
 
 def bench_dbm() -> None:
