@@ -195,17 +195,19 @@ class DBMLeastSquares(DBMBase):
     alpha : float, default pi/4
         Opening angle of the control net (rad), shared by the degree-4 and the gravity basis;
         cos(alpha) must not vanish. pi/4 matches the thesis's training box of +-45 deg.
-    solver : {"lstsq", "cholesky"}, default "lstsq"
+    solver : {"auto", "lstsq", "cholesky"}, default "auto"
         "lstsq": SVD-based least squares, the minimum-norm solution below n_parameters samples.
         "cholesky": the normal equations by Cholesky with one step of iterative refinement
         (corrected semi-normal equations): as exact as "lstsq" on full-rank data and several
         times faster (d = 4, 3 * 1831 samples: 7 s against 22 s); needs
-        n_samples >= n_parameters.
+        n_samples >= n_parameters. "auto": "cholesky" where it is as exact as the SVD (enough
+        samples and a well-conditioned normal matrix, see learners.linear.least_squares),
+        "lstsq" otherwise.
     """
 
     _parameter_constraints = {"alpha": ALPHA, "solver": SOLVER}
 
-    def __init__(self, alpha: float = math.pi / 4, solver: str = "lstsq"):
+    def __init__(self, alpha: float = math.pi / 4, solver: str = "auto"):
         self.alpha = alpha
         self.solver = solver
 

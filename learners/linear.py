@@ -18,7 +18,7 @@ from .tensor import chunks
 # Shared entries of `_parameter_constraints`. An opening angle outside (0, pi) folds the control
 # net over; cos(alpha) = 0 is refused by `check_alpha` at fit (an interval cannot exclude a point).
 ALPHA = [Interval(Real, 0.0, math.pi, closed="neither")]
-SOLVER = [StrOptions({"lstsq", "cholesky"})]
+SOLVER = [StrOptions({"auto", "lstsq", "cholesky"})]
 DELTA_RULE = {
     "learning_rate": LEARNING_RATE,
     "repeats": [Interval(Integral, 1, None, closed="left")],
@@ -41,23 +41,49 @@ def check_alpha(alpha: float) -> float:
 def least_squares(B: np.ndarray, Y: np.ndarray, solver: str):
     """(C, rank): argmin ||B C - Y|| for B (n_samples, n_params), Y (n_samples, n_out).
     "lstsq": SVD, the minimum-norm solution when B has fewer rows than columns; "cholesky":
-    the normal equations, for B of full column rank."""
+    the normal equations, for B of full column rank; "auto": "cholesky" where B has at least as
+    many rows as columns and its scaled normal matrix is well-conditioned (LAPACK's estimate
+    rcond >= AUTO_MIN_RCOND), "lstsq" otherwise."""
+    if solver == "auto":
+        if B.shape[0] >= B.shape[1]:
+            try:
+                return _normal_equations(B, Y, AUTO_MIN_RCOND)
+            except np.linalg.LinAlgError:
+                pass
+        solver = "lstsq"
     if solver == "lstsq":
         C, _, rank, _ = np.linalg.lstsq(B, Y, rcond=None)
         return C, int(rank)
-    # Corrected semi-normal equations: the normal equations square the condition number of B
-    # (about 5e5 at d = 4 on the thesis's box), which costs exactness outside the training box
-    # (1e-6 of the torque range at twice the box, measured on the dynamic KBM); one refinement step on the residual brings
-    # the solution back to the accuracy of an SVD at a third of its cost. Unit-norm columns keep
-    # the Coriolis block (velocities squared) on the scale of the others.
-    scale = np.linalg.norm(B, axis=0)
-    scale[scale == 0.0] = 1.0
-    Bs = B / scale
     try:
-        factor = scipy.linalg.cho_factor(Bs.T @ Bs)
+        return _normal_equations(B, Y, 0.0)
     except np.linalg.LinAlgError:
         raise ValueError("solver='cholesky' needs basis rows of full column rank; these samples "
                          "do not determine every parameter, use solver='lstsq'") from None
+
+
+# Above this reciprocal condition number of the column-scaled normal matrix (cond(B) <~ 1e5)
+# the corrected semi-normal equations agree with the SVD to ~1e-12 relative; below it "auto"
+# takes the SVD. Measured: KBM at d = 6 on Theta(45 deg) with 1000-5000 samples, 1e-7 to 1e-9.
+AUTO_MIN_RCOND = 1e-10
+
+
+def _normal_equations(B, Y, min_rcond: float):
+    # Corrected semi-normal equations: the normal equations square the condition number of B
+    # (about 5e5 at d = 4 on the thesis's box), which costs exactness outside the training box
+    # (1e-6 of the torque range at twice the box, measured on the dynamic KBM); one refinement
+    # step on the residual brings the solution back to the accuracy of an SVD at a quarter to a
+    # seventh of its cost. Unit-norm columns keep the Coriolis block (velocities squared) on the
+    # scale of the others.
+    scale = np.linalg.norm(B, axis=0)
+    scale[scale == 0.0] = 1.0
+    Bs = B / scale
+    gram = Bs.T @ Bs
+    factor = scipy.linalg.cho_factor(gram)  # LinAlgError: not positive definite
+    if min_rcond > 0:
+        rcond, info = scipy.linalg.lapack.dpocon(factor[0], float(np.abs(gram).sum(0).max()),
+                                                 uplo="L" if factor[1] else "U")
+        if info != 0 or not rcond >= min_rcond:
+            raise np.linalg.LinAlgError(f"normal matrix ill-conditioned (rcond {rcond:.1e})")
     C = scipy.linalg.cho_solve(factor, Bs.T @ Y)
     C += scipy.linalg.cho_solve(factor, Bs.T @ (Y - Bs @ C))
     return C / scale[:, None], B.shape[1]

@@ -62,9 +62,30 @@ def test_cholesky_solver_equals_lstsq():
     robot = robots.load("dh3")
     Q = RNG.uniform(-1, 1, (200, 3))
     Y = robot.fk(Q + RNG.normal(0, 0.02, Q.shape))
-    a = KBMLeastSquares().fit(Q, Y).control_points_
+    a = KBMLeastSquares(solver="lstsq").fit(Q, Y).control_points_
     b = KBMLeastSquares(solver="cholesky").fit(Q, Y).control_points_
     assert np.abs(a - b).max() < 1e-8
+
+
+def test_auto_solver_takes_the_normal_equations_only_where_they_match_the_svd(monkeypatch):
+    from learners import linear
+    robot = robots.load("dh4")
+    Q = RNG.uniform(-0.8, 0.8, (400, 4))
+    Y = robot.fk(Q + RNG.normal(0, 0.02, Q.shape))
+    Qx = RNG.uniform(-1.6, 1.6, (500, 4))  # twice the box: coefficient errors show here
+    svd = KBMLeastSquares(solver="lstsq").fit(Q, Y)
+    calls = []
+    real = np.linalg.lstsq
+    monkeypatch.setattr(linear.np.linalg, "lstsq", lambda *a, **k: calls.append(1) or real(*a, **k))
+    auto = KBMLeastSquares().fit(Q, Y)
+    assert not calls and auto.rank_ == 81  # well-conditioned: no SVD
+    ref = svd.predict(Qx)
+    assert np.abs(auto.predict(Qx) - ref).max() < 1e-10 * np.abs(ref).max()
+    # 90 samples of a tenth of the box for 81 parameters: cond(B^T B) far beyond 1e10
+    Qn = RNG.uniform(-0.08, 0.08, (90, 4))
+    ill = KBMLeastSquares().fit(Qn, robot.fk(Qn))
+    assert calls and np.array_equal(
+        ill.control_points_, KBMLeastSquares(solver="lstsq").fit(Qn, robot.fk(Qn)).control_points_)
 
 
 def test_one_dimensional_target_gives_one_dimensional_prediction():
