@@ -29,6 +29,7 @@ from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ._validation import check_X
 from . import LearnerError, create
 from .kbm.pose import orthonormalize, pose_targets
 
@@ -519,7 +520,7 @@ class Decomposition(RegressorMixin, BaseEstimator):
                 reference = np.full(X.shape[1], np.nan)
         else:
             self._validate_params()
-            X = validate_data(self, X, reset=False, dtype=np.float64, ensure_min_samples=1)
+            X = check_X(self, X)
             parts = self.parts_
         shares = self._shares(len(parts))
         learning = [j for j, s in enumerate(shares) if s > 0]
@@ -615,7 +616,7 @@ class Decomposition(RegressorMixin, BaseEstimator):
 
     def _check_X(self, X):
         check_is_fitted(self, "parts_")
-        return validate_data(self, X, reset=False, dtype=np.float64)
+        return check_X(self, X)
 
     def _chain(self, parts, X):
         """Product of the parts' affine predictions over the leading joints X, (n, 4, 4)."""

@@ -10,8 +10,9 @@ import numpy as np
 import scipy.linalg
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import check_is_fitted
 
+from ._validation import check_X, check_X_y
 from .online import LEARNING_RATE, nlms_factors, nlms_rows, nlms_step
 from .tensor import chunks
 
@@ -109,8 +110,7 @@ class LinearBasisRegressor(RegressorMixin, BaseEstimator):
         (a later partial_fit) the widths must match the first fit."""
         self._validate_params()
         self._check_params()
-        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, reset=reset,
-                             ensure_min_samples=self._min_samples, dtype=np.float64)
+        X, y = check_X_y(self, X, y, reset, ensure_min_samples=self._min_samples)
         if reset:
             self._check_inputs(X)
             self._y_1d = y.ndim == 1
@@ -123,7 +123,7 @@ class LinearBasisRegressor(RegressorMixin, BaseEstimator):
     def predict(self, X):
         """Outputs (n_samples, n_outputs), or (n_samples,) when fitted on a 1-D y."""
         check_is_fitted(self, "control_points_")
-        X = validate_data(self, X, reset=False, dtype=np.float64)
+        X = check_X(self, X)
         out = self._predict_validated(X)
         return out[:, 0] if self._y_1d else out
 

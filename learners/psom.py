@@ -20,8 +20,9 @@ import scipy.linalg
 import scipy.sparse
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils._param_validation import Interval, StrOptions
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import check_is_fitted
 
+from ._validation import check_X, check_X_y
 from .online import LEARNING_RATE, nlms_factors
 from .tensor import chunks, index_table, tensor_basis
 
@@ -166,8 +167,7 @@ class PSOM(RegressorMixin, BaseEstimator):
     # -- learning ---------------------------------------------------------------------------
 
     def _validate_fit(self, X, y, reset=True):
-        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64,
-                             reset=reset)
+        X, y = check_X_y(self, X, y, reset)
         if reset:
             self._y_1d = y.ndim == 1
             self.nodes_ = self._make_nodes(X.shape[1])
@@ -233,7 +233,7 @@ class PSOM(RegressorMixin, BaseEstimator):
     def predict(self, X):
         """Outputs (n_samples, n_outputs), or (n_samples,) when fitted on a 1-D y."""
         check_is_fitted(self, "weights_")
-        X = validate_data(self, X, reset=False, dtype=np.float64)
+        X = check_X(self, X)
         W = self.weights_
         out = np.empty((len(X), W.shape[1]))
         for s in chunks(len(X), W.shape[0]):
