@@ -19,6 +19,7 @@ PROTOCOL = Protocol(
           "on the log axis",
     thesis_ref="Fig. 6.12, section 6.3.1 (l. 2800-2812)",
     **LATTICE,
+    cells_of="fig-6.11",
     claims=(
         Claim("log-samples-doubled", "The curve for the single network approximately equals the "
               "curve of the decomposition scaled along the ordinate by the factor of two",

@@ -55,6 +55,7 @@ PROTOCOL = Protocol(
     title="ln(n_s) / ln(n_d / 2) ≈ 2 at every precision",
     thesis_ref="Table 6.1, section 6.3.1 (l. 2806-2827)",
     **LATTICE,
+    cells_of="fig-6.11",
     claims=(
         Claim("log-ratio-2", "The high accuracy of this relation is shown in Table. 6.1 directly "
               "on the collected data providing the strong evidence for the correctness of the "

@@ -1,7 +1,8 @@
 """A content-addressed cache of finished cells, so a rerun or a resumed run computes only what is
 missing.
 
-The key of a cell is a SHA-256 of everything that determines its rows and arrays: protocol id,
+The key of a cell is a SHA-256 of everything that determines its rows and arrays: protocol id
+(that of `Protocol.cells_of` when a protocol reads another's experiment),
 data function, schedule, learner spec, every parameter, repetition, seed, whether it records,
 and a fingerprint of the code it runs: the source of the learner's module and of the data
 function's module, with every module of this project (suite, learners, robots) or of a plug-in's
@@ -121,7 +122,7 @@ def _learner_modules(spec: str) -> list[str]:
 
 def cell_key(cell) -> str:
     modules = tuple(sorted({cell.data.partition(":")[0], *_learner_modules(cell.learner)}))
-    parts = [FORMAT, cell.protocol, cell.data, cell.schedule, cell.learner,
+    parts = [FORMAT, cell.stream or cell.protocol, cell.data, cell.schedule, cell.learner,
              repr(cell.params), cell.repetition, cell.seed, cell.record,
              code_fingerprint(modules)]
     return hashlib.sha256(repr(parts).encode()).hexdigest()
@@ -150,6 +151,8 @@ class CellCache:
         except Exception:  # noqa: BLE001 - not what this cache writes: recompute
             self.db.delete(key)
             return None
+        if rows[0].get("protocol") != cell.protocol:  # stored by the protocol of cell.stream
+            rows = [{**r, "protocol": cell.protocol} for r in rows]
         return cell.index, rows, artifacts
 
     def put(self, cell, result) -> bool:

@@ -50,13 +50,17 @@ class Cell:
     seed: int
     record: bool = False           # also return the arrays the recording draws
     index: int = 0                 # position in the run, for a stable row order
+    # the protocol whose random streams and cache entries these are, when not `protocol` (one
+    # experiment read by several protocols, `Protocol.cells_of`): its cells run once for all
+    stream: str = ""
 
     @property
     def p(self) -> dict[str, Any]:
         return dict(self.params)
 
     def rng(self, *key) -> np.random.Generator:
-        entropy = [self.seed, _crc(self.protocol), self.repetition, *(_crc(k) for k in key)]
+        entropy = [self.seed, _crc(self.stream or self.protocol), self.repetition,
+                   *(_crc(k) for k in key)]
         return np.random.default_rng(np.random.SeedSequence(entropy))
 
     def describe(self) -> str:
@@ -132,6 +136,11 @@ class Protocol:
     cell_memory_gb: float | None = None
     # The thesis's reference numbers that the outputs show next to the measured ones.
     thesis_values: dict[str, Any] = field(default_factory=dict)
+    # Another protocol's id when this one reads the same experiment (the same data, grid and
+    # learners: Figs 6.11, 6.12 and Table 6.1): the cells take that protocol's random streams
+    # and cache entries, so `run all` computes them once (suite.runner.execute) and a run of
+    # this protocol alone reads them from the cache.
+    cells_of: str | None = None
 
     def own_learners(self, scale: str) -> list[str]:
         """Every learner spec the protocol runs at `scale`, its variants' included."""
@@ -166,5 +175,6 @@ class Protocol:
                                   **(overrides or {})}
                         out.append(Cell(self.id, self.data, self.schedule, str(learner),
                                         tuple(sorted(params.items())), rep, seed,
-                                        record=(rep == 0), index=len(out)))
+                                        record=(rep == 0), index=len(out),
+                                        stream=self.cells_of or ""))
         return out
