@@ -97,46 +97,55 @@ def cmd_run(args) -> int:
             raise UsageError("--scheduler needs dask's distributed package: "
                              "pip install -e '.[dask]'") from None
     cache = None if args.no_cache else _cache()
-    total = sum(len(p.cells(args.scale, args.seed, args.learner or None, overrides or None))
-                for p in targets)
-    status = 0
-    overall = _bar(total, "all protocols", not args.quiet and len(targets) > 1)
+    common = dict(scale=args.scale, out_dir=out, jobs=args.jobs, seed=args.seed,
+                  learners=args.learner or None, overrides=overrides or None,
+                  cell_timeout_s=args.cell_timeout, cell_memory_gb=args.cell_memory,
+                  command="bodyschema " + " ".join(sys.argv[1:]))
     try:
-        for proto in targets:
-            res = runner.run(proto, scale=args.scale, out_dir=out, jobs=args.jobs, seed=args.seed,
-                             learners=args.learner or None, progress=not args.quiet,
-                             overrides=overrides or None, cache=cache,
-                             cell_timeout_s=args.cell_timeout, cell_memory_gb=args.cell_memory,
-                             scheduler=args.scheduler,
-                             command="bodyschema " + " ".join(sys.argv[1:]))
-            overall.update(len(proto.cells(args.scale, args.seed, args.learner or None,
-                                           overrides or None)))
-            verdicts = [c["reproduced"] for c in res.claims]
-            print(f"{proto.id}: {len(res.table)} rows in {res.wall_s:.1f} s -> {res.out_dir}/ ; "
-                  f"claims reproduced {sum(v is True for v in verdicts)}/{len(verdicts)}"
-                  f" (not evaluable {sum(v is None for v in verdicts)})")
-            if not res.ok:
-                status = 1
-                print(f"{proto.id}: {res.failed_cells} failed cell(s); see "
-                      f"{res.out_dir}/summary.md", file=sys.stderr)
-                for line in res.failures or ():
-                    print(f"  {line}", file=sys.stderr)
-                for err in res.output_errors:
-                    print(f"{proto.id}: {err}", file=sys.stderr)
+        if len(targets) == 1:
+            results = [runner.run(targets[0], progress=not args.quiet, cache=cache,
+                                  scheduler=args.scheduler, **common)]
+            _report(results[0])
+        else:
+            # every protocol's input checked before any cell; then one stream of all their
+            # cells, each protocol's outputs written (and reported) as soon as its cells are in
+            plans = [runner.prepare(proto, **common) for proto in targets]
+            with _bar(sum(len(p.cells) for p in plans), "all protocols",
+                      not args.quiet) as overall:
+                results = runner.run_many(plans, jobs=args.jobs, cache=cache,
+                                          scheduler=args.scheduler, bar=overall,
+                                          on_done=_report)
     except runner.Interrupted as exc:
         print(f"bodyschema: {exc}", file=sys.stderr)
         return 130
     finally:
-        overall.close()
         if cache is not None:
             cache.close()
-    return status
+    return 0 if all(res.ok for res in results) else 1
+
+
+def _report(res) -> None:
+    """A protocol's one-line report, and its failures on stderr (above any progress bar)."""
+    from tqdm import tqdm
+
+    verdicts = [c["reproduced"] for c in res.claims]
+    tqdm.write(f"{res.protocol.id}: {len(res.table)} rows in {res.wall_s:.1f} s -> "
+               f"{res.out_dir}/ ; claims reproduced {sum(v is True for v in verdicts)}/"
+               f"{len(verdicts)} (not evaluable {sum(v is None for v in verdicts)})",
+               file=sys.stdout)
+    if not res.ok:
+        tqdm.write(f"{res.protocol.id}: {res.failed_cells} failed cell(s); see "
+                   f"{res.out_dir}/summary.md", file=sys.stderr)
+        for line in res.failures or ():
+            tqdm.write(f"  {line}", file=sys.stderr)
+        for err in res.output_errors:
+            tqdm.write(f"{res.protocol.id}: {err}", file=sys.stderr)
 
 
 def _bar(total: int, desc: str, enabled: bool):
     from tqdm import tqdm
-    return tqdm(total=total, desc=desc, unit="cell", disable=not enabled, position=1,
-                dynamic_ncols=True, file=sys.stderr)
+    return tqdm(total=total, desc=desc, unit="cell", disable=not enabled, dynamic_ncols=True,
+                file=sys.stderr)
 
 
 def _cache():

@@ -26,7 +26,10 @@ def client_for(scheduler, jobs: int):
     return Client(scheduler), True
 
 
-def run(cells, scheduler, on_result, jobs: int = 2) -> None:
+def run(cells, scheduler, on_result, jobs: int = 2, on_start=None) -> None:
+    """Submit `cells`, in order, as one task each; `on_start(cell)` is called as a cell is
+    submitted (the scheduler, not this process, decides when it starts), and
+    `on_result(cell, (index, rows, artifacts))` for each cell as it ends, as with suite.pool."""
     from distributed import as_completed
 
     from .cache import cell_key
@@ -36,14 +39,18 @@ def run(cells, scheduler, on_result, jobs: int = 2) -> None:
     client, own = client_for(scheduler, jobs)
     try:
         by_key = {f"cell-{cell_key(c)}": c for c in cells}
-        futures = [client.submit(run_cell, cell, key=key, pure=False)
-                   for key, cell in by_key.items()]
+        futures = []
+        for key, cell in by_key.items():
+            futures.append(client.submit(run_cell, cell, key=key, pure=False))
+            if on_start is not None:
+                on_start(cell)
         for fut in as_completed(futures):
             cell = by_key[fut.key]
             try:
-                on_result(fut.result())
+                result = fut.result()
             except Exception as exc:  # noqa: BLE001 - KilledWorker and friends: the cell's loss
-                on_result(failed(cell, "crashed", f"on the cluster: {type(exc).__name__}: {exc}"))
+                result = failed(cell, "crashed", f"on the cluster: {type(exc).__name__}: {exc}")
+            on_result(cell, result)
     except KeyboardInterrupt:
         client.cancel(futures)
         raise

@@ -83,6 +83,7 @@ class _Slot:
     process: multiprocessing.Process
     conn: object
     cell: object = None
+    timeout_s: float | None = None
     deadline: float = float("inf")
 
 
@@ -133,10 +134,12 @@ def _stop_all() -> None:
 atexit.register(_stop_all)
 
 
-def run(cells, jobs: int, on_result, timeout_s: float | None = None,
-        memory_gb: float | None = None) -> None:
-    """Run `cells` on `jobs` isolated workers; `on_result((index, rows, artifacts))` is called
-    in the parent for each cell as it ends (in completion order)."""
+def run(cells, jobs: int, on_result, limits=None, on_start=None) -> None:
+    """Run `cells` on `jobs` isolated workers, handed out in order. `limits(cell)` gives the
+    cell's (timeout_s, memory_gb), None for no limit: a limit belongs to the cell, so one run
+    may mix protocols of different limits (`bodyschema run all`). `on_start(cell)` is called as
+    a cell is handed to a worker, `on_result(cell, (index, rows, artifacts))` in the parent for
+    each cell as it ends (in completion order)."""
     ctx = multiprocessing.get_context("spawn")
     queue = deque(cells)
     want = max(1, min(jobs, len(cells)))
@@ -153,13 +156,16 @@ def run(cells, jobs: int, on_result, timeout_s: float | None = None,
             for i, slot in enumerate(slots):
                 if slot.cell is None and queue:
                     cell = queue.popleft()
+                    timeout_s, memory_gb = limits(cell) if limits else (None, None)
                     try:
                         slot.conn.send((cell, memory_gb))
                     except (BrokenPipeError, OSError):
                         slots[i] = slot = _replace(ctx, slot)
                         slot.conn.send((cell, memory_gb))
-                    slot.cell = cell
+                    slot.cell, slot.timeout_s = cell, timeout_s
                     slot.deadline = time.monotonic() + timeout_s if timeout_s else float("inf")
+                    if on_start is not None:
+                        on_start(cell)
             busy = [s for s in slots if s.cell is not None]
             ready = wait([s.conn for s in busy] + [s.process.sentinel for s in busy],
                          timeout=0.2)
@@ -172,19 +178,20 @@ def run(cells, jobs: int, on_result, timeout_s: float | None = None,
                     except (EOFError, OSError):
                         result = None
                     if result is not None:
-                        slot.cell = None
-                        on_result(result)
+                        cell, slot.cell = slot.cell, None
+                        on_result(cell, result)
                         continue
                 if slot.process.sentinel in ready or not slot.process.is_alive():
                     slot.process.join(timeout=1)
                     cell, code = slot.cell, slot.process.exitcode
                     slots[i] = _replace(ctx, slot)
-                    on_result(failed(cell, "crashed", f"the cell's process died ({_death(code)})"))
+                    on_result(cell, failed(cell, "crashed",
+                                           f"the cell's process died ({_death(code)})"))
                 elif time.monotonic() > slot.deadline:
-                    cell = slot.cell
+                    cell, timeout_s = slot.cell, slot.timeout_s
                     slots[i] = _replace(ctx, slot)
-                    on_result(failed(cell, "timeout", f"the cell ran longer than its limit of "
-                                     f"{timeout_s:g} s (--cell-timeout)"))
+                    on_result(cell, failed(cell, "timeout", f"the cell ran longer than its limit "
+                                           f"of {timeout_s:g} s (--cell-timeout)"))
     except BaseException:
         _stop_all()  # an interrupt: the running cells are lost, the finished ones are kept
         raise

@@ -4,6 +4,10 @@ The path of one cell: `Protocol.cells` -> `run_cell` -> the data function (suite
 learner (learners.create) -> the schedule (suite.schedules: batch or online) -> rows of the
 tidy table (suite.table) and, for recorded cells, arrays for the recording and figure.
 
+`run` does one protocol: `prepare` (bad input refused, cells expanded), its cells, `finish` (the
+outputs). `run_many` (`bodyschema run all`) prepares every protocol first, then streams the cells
+of all of them through one pool run and finishes each protocol as soon as its cells are in.
+
 `results/<id>/`: results.csv, figure.png, figure.pdf, claims.json, summary.md, manifest.json,
 recording.rrd and (when the figure needs arrays) artifacts.npz, each written atomically. A cell
 that raises becomes rows with status "error" and its message; the run goes on. A cell that the
@@ -12,12 +16,15 @@ status "skipped" with the reason.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import platform
+import queue
 import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import traceback
 from dataclasses import dataclass
@@ -94,6 +101,59 @@ class Interrupted(KeyboardInterrupt):
         self.kept, self.total = kept, total
 
 
+@contextlib.contextmanager
+def _progress(bar, total: int, desc: str, progress: bool):
+    """`bar` if given (the caller's, e.g. the CLI's overall bar), else a bar of our own."""
+    if bar is not None:
+        yield bar
+        return
+    from tqdm import tqdm
+    with tqdm(total=total, desc=desc, unit="cell", disable=not progress, dynamic_ncols=True,
+              file=sys.stderr) as own:
+        yield own
+
+
+def _stream(cells, jobs: int, on_cell, cache, scheduler, bar, limits, on_start=None) -> int:
+    """Hand every cell's (rows, artifacts) to `on_cell(cell, rows, artifacts, cached)`: the
+    cells found in `cache` first (they are not run), every other as it finishes, after storing
+    it in the cache, so an interrupted sweep loses nothing it finished. Those run in order on
+    isolated workers (suite.pool; `limits(cell)` is the cell's (timeout_s, memory_gb)) or on a
+    Dask cluster (`scheduler`: an address, "local", or a distributed.Client); `on_start(cell)`
+    as each is handed out. Returns how many came from the cache; Ctrl-C raises Interrupted."""
+    todo = []
+    for cell in cells:
+        hit = cache.get(cell) if cache is not None else None
+        if hit is None:
+            todo.append(cell)
+        else:
+            on_cell(cell, *hit[1:], True)
+    cached = kept = len(cells) - len(todo)
+    bar.update(cached)
+    if cache is not None and cached:
+        bar.set_postfix_str(f"{cached} cached")
+
+    def on_result(cell, result):
+        nonlocal kept
+        if cache is not None:
+            cache.put(cell, result)
+        kept += 1
+        bar.update()
+        on_cell(cell, *result[1:], False)
+
+    try:
+        if not todo:
+            pass
+        elif scheduler is not None:
+            from . import cluster
+            cluster.run(todo, scheduler, on_result, jobs, on_start)
+        else:
+            from . import pool
+            pool.run(todo, jobs, on_result, limits, on_start)
+    except KeyboardInterrupt:
+        raise Interrupted(kept, len(cells)) from None
+    return cached
+
+
 def execute(cells: list[Cell], jobs: int = 1, progress: bool = True, desc: str = "",
             cache=None, timeout_s: float | None = CELL_TIMEOUT_S,
             memory_gb: float | None = CELL_MEMORY_GB, scheduler=None, bar=None):
@@ -101,50 +161,19 @@ def execute(cells: list[Cell], jobs: int = 1, progress: bool = True, desc: str =
     every other cell runs isolated (suite.pool) or on a Dask cluster (`scheduler`: an address,
     "local", or a distributed.Client), and is stored in the cache as it finishes, so an
     interrupted sweep loses nothing it finished."""
-    from tqdm import tqdm
+    with _progress(bar, len(cells), desc, progress) as bar:
+        return _in_order(cells, jobs, cache, scheduler, bar, lambda cell: (timeout_s, memory_gb))[0]
 
+
+def _in_order(cells, jobs: int, cache, scheduler, bar, limits) -> tuple[list, int]:
+    """(the (rows, artifacts) of every cell in cell order, how many came from the cache)."""
     results: dict[int, tuple] = {}
-    todo = []
-    stats = {"cached": 0}
-    for cell in cells:
-        hit = cache.get(cell) if cache is not None else None
-        if hit is not None:
-            results[cell.index] = hit[1:]
-        else:
-            todo.append(cell)
-    by_index = {c.index: c for c in todo}
-    stats["cached"] = len(cells) - len(todo)
-    own_bar = bar is None
-    if own_bar:
-        bar = tqdm(total=len(cells), desc=desc, unit="cell", disable=not progress,
-                   dynamic_ncols=True, file=sys.stderr)
-    bar.update(len(cells) - len(todo))
-    if cache is not None and len(todo) < len(cells):
-        bar.set_postfix_str(f"{len(cells) - len(todo)} cached")
 
-    def on_result(result):
-        idx, rows, art = result
-        results[idx] = (rows, art)
-        if cache is not None:
-            cache.put(by_index[idx], result)
-        bar.update()
+    def on_cell(cell, rows, artifacts, cached):
+        results[cell.index] = (rows, artifacts)
 
-    try:
-        if not todo:
-            pass
-        elif scheduler is not None:
-            from . import cluster
-            cluster.run(todo, scheduler, on_result, jobs)
-        else:
-            from . import pool
-            pool.run(todo, jobs, on_result, timeout_s, memory_gb)
-    except KeyboardInterrupt:
-        raise Interrupted(len(results), len(cells)) from None
-    finally:
-        if own_bar:
-            bar.close()
-    execute.last_cached = stats["cached"]
-    return [results[c.index] for c in cells]
+    cached = _stream(cells, jobs, on_cell, cache, scheduler, bar, limits)
+    return [results[c.index] for c in cells], cached
 
 
 def check_output(out_dir: Path) -> None:
@@ -235,14 +264,32 @@ def figure_artifacts(protocol: Protocol, cells, artifacts) -> dict:
     return {}
 
 
-def run(protocol: Protocol, scale: str = "full", out_dir: str | Path = "results", jobs: int = 1,
-        seed: int = 0, learners=None, progress: bool = True, command: str = "",
-        record: bool = True, overrides: dict | None = None, cache=None,
-        cell_timeout_s: float | None = None, cell_memory_gb: float | None = None,
-        scheduler=None, bar=None) -> RunResult:
-    """Run every cell of `protocol` at `scale` and write its complete output set to
-    `out_dir/<id>/`. Bad input (seed, learners, output folder) is refused before any cell."""
-    start = time.time()
+@dataclass
+class Plan:
+    """One protocol's run, checked and expanded into its cells before any cell runs
+    (`prepare`); `finish` writes its outputs from the cells' results."""
+    protocol: Protocol
+    scale: str
+    out_dir: Path
+    jobs: int
+    seed: int
+    learners: list | None
+    overrides: dict | None
+    command: str
+    record: bool
+    cells: list[Cell]
+    timeout_s: float      # each cell's limits (suite.pool)
+    memory_gb: float
+
+
+def prepare(protocol: Protocol, scale: str = "full", out_dir: str | Path = "results",
+            jobs: int = 1, seed: int = 0, learners=None, command: str = "", record: bool = True,
+            overrides: dict | None = None, cell_timeout_s: float | None = None,
+            cell_memory_gb: float | None = None) -> Plan:
+    """The run of `protocol` at `scale` into `out_dir/<id>/`, its cells expanded. Bad input
+    (seed, learners, output folder, parameters the protocol's `validate` refuses) raises
+    UsageError here, so a caller that prepares every protocol first refuses it before any cell
+    runs. Limits: the command line's, else the protocol's, else the harness's defaults."""
     if not isinstance(seed, int) or seed < 0:
         raise UsageError(f"seed must be a non-negative integer, got {seed!r}")
     for spec in dict.fromkeys(map(str, learners or protocol.own_learners(scale))):
@@ -257,44 +304,193 @@ def run(protocol: Protocol, scale: str = "full", out_dir: str | Path = "results"
                 check(dict(params))
             except ValueError as exc:
                 raise UsageError(f"protocol {protocol.id!r}: {exc}") from None
-    timeout = cell_timeout_s or protocol.cell_timeout_s or CELL_TIMEOUT_S
-    memory = cell_memory_gb or protocol.cell_memory_gb or CELL_MEMORY_GB
-    done = execute(cells, jobs=jobs, progress=progress, desc=f"{protocol.id} ({scale})",
-                   cache=cache, timeout_s=timeout, memory_gb=memory, scheduler=scheduler, bar=bar)
-    rows = [r for rows, _ in done for r in rows]
-    artifacts = {c.index: art for c, (_, art) in zip(cells, done) if art}
-    table = tidy(rows)
+    return Plan(protocol, scale, out_dir, jobs, seed, learners, overrides, command, record, cells,
+                cell_timeout_s or protocol.cell_timeout_s or CELL_TIMEOUT_S,
+                cell_memory_gb or protocol.cell_memory_gb or CELL_MEMORY_GB)
+
+
+def run(protocol: Protocol, scale: str = "full", out_dir: str | Path = "results", jobs: int = 1,
+        seed: int = 0, learners=None, progress: bool = True, command: str = "",
+        record: bool = True, overrides: dict | None = None, cache=None,
+        cell_timeout_s: float | None = None, cell_memory_gb: float | None = None,
+        scheduler=None, bar=None) -> RunResult:
+    """Run every cell of `protocol` at `scale` and write its complete output set to
+    `out_dir/<id>/`. Bad input (seed, learners, output folder) is refused before any cell."""
+    start = time.time()
+    plan = prepare(protocol, scale, out_dir, jobs, seed, learners, command, record, overrides,
+                   cell_timeout_s, cell_memory_gb)
+    with _progress(bar, len(plan.cells), f"{protocol.id} ({scale})", progress) as bar:
+        done, cached = _in_order(plan.cells, jobs, cache, scheduler, bar,
+                                 lambda cell: (plan.timeout_s, plan.memory_gb))
+    return finish(plan, done, cached, start, time.time() - start)
+
+
+FAILED = {"error", "invalid", "timeout", "out-of-memory", "crashed"}
+
+
+def _tally(cells, done) -> tuple[int, int, list[str]]:
+    """(failed, skipped, failures): how many cells failed and were skipped, and a line per
+    failed cell (what it was, its status and the first line of its error)."""
     statuses = [{r["status"] for r in rows} for rows, _ in done]
     failed = sum(1 for s in statuses if s & FAILED)
     skipped = sum(1 for s in statuses if "skipped" in s)
     failures = [f"{c.describe()}: {rows[0]['status']}: {str(rows[0].get('error', '')).splitlines()[0]}"
                 for c, (rows, _) in zip(cells, done)
                 if rows and {r["status"] for r in rows} & FAILED]
-    cell_s = time.time() - start
+    return failed, skipped, failures
+
+
+def finish(plan: Plan, done: list, cached: int, start: float, cell_s: float) -> RunResult:
+    """Write `plan`'s complete output set to `out_dir/<id>/` from `done`, the (rows, artifacts)
+    of its cells in cell order: into a staging folder, swapped in at once. For the manifest:
+    `cached`, how many cells the cache gave; `start` (epoch seconds) and `cell_s`, when the
+    protocol's cells started and how long they took; its total adds the time spent writing."""
+    writing = time.time()
+    protocol, out_dir = plan.protocol, plan.out_dir
+    rows = [r for rows, _ in done for r in rows]
+    artifacts = {c.index: art for c, (_, art) in zip(plan.cells, done) if art}
+    table = tidy(rows)
+    failed, skipped, failures = _tally(plan.cells, done)
 
     out_dir.mkdir(parents=True, exist_ok=True)
     clean_stale(out_dir, protocol.id)
     staging = Path(tempfile.mkdtemp(prefix=f".staging-{protocol.id}-", dir=out_dir))
     os.chmod(staging, 0o755)
     try:
-        errors = _write_outputs(protocol, scale, seed, jobs, learners, overrides, command, record,
-                                cells, done, artifacts, table, failed, skipped, start, cell_s,
-                                staging)
+        errors = _write_outputs(plan, done, artifacts, table, failed, skipped, cached, start,
+                                cell_s, writing, staging)
         publish(staging, out_dir / protocol.id)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
-    wall = time.time() - start
+    wall = cell_s + time.time() - writing
     out = out_dir / protocol.id
     claims = io.read_json(out / "claims.json")["claims"]
     return RunResult(protocol, table, claims, failed, out, errors, wall, failures)
 
 
-FAILED = {"error", "invalid", "timeout", "out-of-memory", "crashed"}
+@dataclass
+class _Pending:
+    """A plan of `run_many` whose cells are arriving."""
+    plan: Plan
+    done: list            # (rows, artifacts) by cell position; None until it arrives
+    missing: int
+    cached: int = 0
+    start: float | None = None  # when its first cell was handed to a worker
 
 
-def _write_outputs(protocol, scale, seed, jobs, learners, overrides, command, record, cells,
-                   done, artifacts, table, failed, skipped, start, cell_s, out: Path) -> list:
+class _Writer:
+    """Writes the outputs of plans whose cells are all in (`finish`), one at a time in the
+    order they complete, in a thread of its own: meanwhile the main thread goes on handing the
+    next protocols' cells to the workers. With one BLAS thread, like a cell: the workers hold
+    the cores, and idle BLAS threads of this process would spin against them (16 s of the
+    CPU of a smoke `run all`, the same outputs). An exception writing one protocol's outputs
+    becomes that protocol's output error; the others are written."""
+
+    def __init__(self, on_done):
+        self.on_done = on_done
+        self.results: dict[int, RunResult] = {}
+        self.error: BaseException | None = None
+        self._queue: queue.Queue = queue.Queue()
+        self._abandon = threading.Event()
+        self._thread = threading.Thread(target=self._loop, name="bodyschema-outputs", daemon=True)
+        self._thread.start()
+
+    def put(self, plan: Plan, done: list, cached: int, start: float, cell_s: float) -> None:
+        self._queue.put((plan, done, cached, start, cell_s))
+
+    def _loop(self) -> None:
+        while (job := self._queue.get()) is not None and not self._abandon.is_set():
+            plan, done, cached, start, cell_s = job
+            try:
+                with threadpool_limits(limits=1):
+                    result = finish(plan, done, cached, start, cell_s)
+            except Exception as exc:  # noqa: BLE001 - this protocol's outputs, not the others'
+                failed, _, failures = _tally(plan.cells, done)
+                result = RunResult(plan.protocol, pd.DataFrame(), [], failed,
+                                   plan.out_dir / plan.protocol.id,
+                                   [f"outputs not written: {type(exc).__name__}: {exc}"],
+                                   cell_s, failures)
+            del job, done   # the cells' arrays: kept no longer than needed
+            self.results[id(plan)] = result
+            if self.on_done is not None:
+                try:
+                    self.on_done(result)
+                except BaseException as exc:  # noqa: BLE001 - raised in the caller's thread
+                    self.error = exc
+                    return
+
+    def close(self) -> None:
+        """Wait until every queued plan is written."""
+        self._queue.put(None)
+        self._thread.join()
+        if self.error is not None:
+            raise self.error
+
+    def abandon(self) -> None:
+        """Finish the plan being written, drop the queued ones (their cells are in the cache)."""
+        self._abandon.set()
+        self._queue.put(None)
+        self._thread.join()
+
+
+def run_many(plans: list[Plan], jobs: int = 1, progress: bool = True, cache=None,
+             scheduler=None, bar=None, on_done=None) -> list[RunResult]:
+    """Run the cells of every plan in one stream, in plan order, and write each plan's outputs
+    as soon as its last cell is in, while the workers go on with the next plans' cells: no
+    worker waits for a protocol's outputs or for the last long cell of a protocol (`bodyschema
+    run all`). Each plan's outputs are what `run` writes for it alone (`finish`); they are
+    written in this process, in a thread of its own, one plan at a time in the order the plans
+    complete, and `on_done(result)` is called there with each RunResult. A plan whose outputs
+    fail gets the error in its `output_errors`; the others go on. Every cell keeps its plan's
+    limits. A plan's cell time runs from its first cell handed to a worker (on Dask: submitted)
+    to its last result, 0 when the cache had them all. Ctrl-C stops the workers at once and
+    raises Interrupted once the outputs being written are complete. Returns the RunResults in
+    plan order."""
+    pending = [_Pending(p, [None] * len(p.cells), len(p.cells)) for p in plans]
+    where = {id(c): (state, i) for state in pending for i, c in enumerate(state.plan.cells)}
+    writer = _Writer(on_done)
+
+    def complete(state: _Pending) -> None:
+        now = time.time()
+        start = state.start or now
+        writer.put(state.plan, state.done, state.cached, start, now - start)
+        state.done = None
+
+    def on_start(cell) -> None:
+        state = where[id(cell)][0]
+        if state.start is None:
+            state.start = time.time()
+
+    def on_cell(cell, rows, artifacts, cached) -> None:
+        state, i = where[id(cell)]
+        state.done[i] = (rows, artifacts)
+        state.cached += cached
+        state.missing -= 1
+        if not state.missing:
+            complete(state)
+
+    def limits(cell) -> tuple:
+        plan = where[id(cell)][0].plan
+        return plan.timeout_s, plan.memory_gb
+
+    cells = [c for p in plans for c in p.cells]
+    try:
+        for state in pending:
+            if not state.missing:  # a protocol without cells at this scale: outputs at once
+                complete(state)
+        with _progress(bar, len(cells), f"{len(plans)} protocols", progress) as bar:
+            _stream(cells, jobs, on_cell, cache, scheduler, bar, limits, on_start)
+        writer.close()
+    except BaseException:
+        writer.abandon()
+        raise
+    return [writer.results[id(p)] for p in plans]
+
+
+def _write_outputs(plan: Plan, done, artifacts, table, failed, skipped, cached, start, cell_s,
+                   writing, out: Path) -> list:
+    protocol, scale, cells, learners = plan.protocol, plan.scale, plan.cells, plan.learners
     with io.atomic_path(out / "results.csv") as tmp:
         table.to_csv(tmp, index=False)
     claims = report.evaluate_claims(protocol, table)
@@ -309,7 +505,7 @@ def _write_outputs(protocol, scale, seed, jobs, learners, overrides, command, re
             report.save_figure(protocol.figure(table, protocol, kept), out / "figure")
         except Exception as exc:
             errors.append(f"figure: {type(exc).__name__}: {exc}")
-    if record:
+    if plan.record:
         from . import recording
         try:
             with io.atomic_path(out / "recording.rrd") as tmp:
@@ -317,17 +513,16 @@ def _write_outputs(protocol, scale, seed, jobs, learners, overrides, command, re
         except Exception as exc:
             errors.append(f"recording: {type(exc).__name__}: {exc}")
 
-    wall = time.time() - start
     manifest = {
         "protocol": protocol.id, "title": protocol.title, "thesis": protocol.thesis_ref,
-        "command": command or " ".join(sys.argv), "scale": scale, "seed": seed, "jobs": jobs,
-        "learners": list(learners or protocol.learners), "overrides": overrides or {},
-        "rows": len(table), "columns": list(table.columns),
-        "cells": len(cells), "cached_cells": getattr(execute, "last_cached", 0),
+        "command": plan.command or " ".join(sys.argv), "scale": scale, "seed": plan.seed,
+        "jobs": plan.jobs, "learners": list(learners or protocol.learners),
+        "overrides": plan.overrides or {}, "rows": len(table), "columns": list(table.columns),
+        "cells": len(cells), "cached_cells": cached,
         "failed_cells": failed, "skipped_cells": skipped, "output_errors": errors,
         "versions": versions(), "git_commit": git_commit(),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(start)),
-        "timings_s": {"cells": round(cell_s, 3), "total": round(wall, 3),
+        "timings_s": {"cells": round(cell_s, 3), "total": round(cell_s + time.time() - writing, 3),
                       "fit_total": round(sum(float(rows[0].get("fit_s") or 0.0)
                                              for rows, _ in done if rows), 3)},
     }

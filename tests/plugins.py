@@ -91,3 +91,28 @@ class HungryLearner(MeanLearner):
         if len(X) > self.limit:
             self.ballast_ = np.ones(int(self.gb * 2**30 / 8))
         return super().fit(X, y)
+
+
+class Handshake(MeanLearner):
+    """Fitting more than `limit` samples, touches the file `touch` (if given), then waits up to
+    `timeout` s for the file `wait_for` (if given), raising if it never appears: cells of two
+    protocols that can only both finish if they run at the same time."""
+
+    def __init__(self, touch="", wait_for="", limit=0, timeout=60.0):
+        self.touch = touch
+        self.wait_for = wait_for
+        self.limit = limit
+        self.timeout = timeout
+
+    def fit(self, X, y):
+        if len(X) > self.limit:
+            import os
+            import time
+            if self.touch:
+                open(self.touch, "a").close()
+            deadline = time.monotonic() + self.timeout
+            while self.wait_for and not os.path.exists(self.wait_for):
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"{self.wait_for} did not appear within {self.timeout} s")
+                time.sleep(0.05)
+        return super().fit(X, y)

@@ -171,10 +171,16 @@ def test_dask_local_cluster_gives_the_same_table_and_survives_a_worker_death(tmp
                                pure=False)
         survived = runner.run(proto, scale="smoke", out_dir=tmp_path / "c", progress=False,
                               scheduler=client)
+        # several protocols in one stream of tasks (`bodyschema run all --scheduler`)
+        streamed = runner.run_many([runner.prepare(protocols.get(pid), scale="smoke",
+                                                   out_dir=tmp_path / "d")
+                                    for pid in ("fig-6.4b", "fig-6.3a")],
+                                   progress=False, scheduler=client)
     drop = [c for c in TIMING_COLUMNS if c in plain.table]
-    for res in (on_dask, survived):
+    for res in (on_dask, survived, streamed[0]):
         pd.testing.assert_frame_equal(res.table.drop(columns=drop), plain.table.drop(columns=drop),
                                       check_exact=True)
+    assert streamed[1].ok and (tmp_path / "d" / "fig-6.3a" / "results.csv").is_file()
     assert distributed and killer is not None
 
 
