@@ -17,6 +17,7 @@ status "skipped" with the reason.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import platform
 import queue
@@ -119,15 +120,21 @@ def _stream(cells, jobs: int, on_cell, cache, scheduler, bar, limits, on_start=N
     it in the cache, so an interrupted sweep loses nothing it finished. Those run in order on
     isolated workers (suite.pool; `limits(cell)` is the cell's (timeout_s, memory_gb)) or on a
     Dask cluster (`scheduler`: an address, "local", or a distributed.Client); `on_start(cell)`
-    as each is handed out. Returns how many came from the cache; Ctrl-C raises Interrupted."""
-    todo = []
+    as each is handed out. A cell that is another's under a different protocol's name (the same
+    experiment read by several protocols, `Protocol.cells_of`) with the same limits runs once:
+    its rows are handed to each, under each one's name. Returns how many came from the cache; Ctrl-C raises
+    Interrupted."""
+    todo, copies = [], {}
     for cell in cells:
         hit = cache.get(cell) if cache is not None else None
-        if hit is None:
-            todo.append(cell)
-        else:
+        if hit is not None:
             on_cell(cell, *hit[1:], True)
-    cached = kept = len(cells) - len(todo)
+        elif (key := _identity(cell, limits)) in copies:
+            copies[key].append(cell)  # runs with the first of its kind
+        else:
+            copies[key] = [cell]
+            todo.append(cell)
+    cached = kept = len(cells) - sum(len(same) for same in copies.values())
     bar.update(cached)
     if cache is not None and cached:
         bar.set_postfix_str(f"{cached} cached")
@@ -136,22 +143,35 @@ def _stream(cells, jobs: int, on_cell, cache, scheduler, bar, limits, on_start=N
         nonlocal kept
         if cache is not None:
             cache.put(cell, result)
-        kept += 1
-        bar.update()
-        on_cell(cell, *result[1:], False)
+        _, rows, artifacts = result
+        for copy in copies[_identity(cell, limits)]:
+            kept += 1
+            bar.update()
+            on_cell(copy, rows if copy is cell else
+                    [{**r, "protocol": copy.protocol} for r in rows], artifacts, False)
+
+    def started(cell):
+        for copy in copies[_identity(cell, limits)]:
+            on_start(copy)
 
     try:
         if not todo:
             pass
         elif scheduler is not None:
             from . import cluster
-            cluster.run(todo, scheduler, on_result, jobs, on_start)
+            cluster.run(todo, scheduler, on_result, jobs, on_start and started)
         else:
             from . import pool
-            pool.run(todo, jobs, on_result, limits, on_start)
+            pool.run(todo, jobs, on_result, limits, on_start and started)
     except KeyboardInterrupt:
         raise Interrupted(kept, len(cells)) from None
     return cached
+
+
+def _identity(cell: Cell, limits) -> tuple:
+    """What a cell computes, whichever protocol's name it runs under, and under which limits."""
+    return repr(dataclasses.replace(cell, protocol=cell.stream or cell.protocol, stream="",
+                                    index=0)), limits(cell)
 
 
 def execute(cells: list[Cell], jobs: int = 1, progress: bool = True, desc: str = "",

@@ -1,6 +1,7 @@
 """Protocols that read another's experiment (Protocol.cells_of): one set of cells, run once."""
 import dataclasses
 
+import pandas as pd
 import pytest
 
 import protocols
@@ -41,3 +42,27 @@ def test_a_shared_cell_gives_the_source_cells_rows_under_its_own_name(tmp_path):
         assert strip(hit[1]) == strip(source_rows)
     finally:
         cache.close()
+
+
+def test_run_all_computes_a_shared_experiment_once(tmp_path, monkeypatch):
+    """fig-6.11, fig-6.12 and table-6.1 in one streamed run: one set of cells runs, and each
+    protocol's table is what it gets when run alone."""
+    from suite import pool, runner
+    started = []
+    real = pool.run
+
+    def counting(todo, *args, **kwargs):
+        started.extend(todo)
+        return real(todo, *args, **kwargs)
+
+    monkeypatch.setattr(pool, "run", counting)
+    ids = ("fig-6.11", "fig-6.12", "table-6.1")
+    plans = [runner.prepare(protocols.get(i), "smoke", tmp_path / "all", jobs=2) for i in ids]
+    runner.run_many(plans, jobs=2, progress=False)
+    assert len(started) == len(plans[0].cells) and {c.protocol for c in started} == {"fig-6.11"}
+    alone = runner.run(protocols.get("fig-6.12"), "smoke", tmp_path / "alone", jobs=2,
+                       progress=False)
+    drop = ["fit_s", "predict_s"]
+    together = pd.read_csv(tmp_path / "all" / "fig-6.12" / "results.csv").drop(columns=drop)
+    assert together.equals(pd.read_csv(alone.out_dir / "results.csv").drop(columns=drop))
+    assert set(together.protocol) == {"fig-6.12"}
