@@ -32,6 +32,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
+# threadpool_limits (run_cell) limits only the BLAS libraries already loaded: scipy's own OpenBLAS,
+# loaded here, and not lazily by a cell's first scipy.linalg call, so that the first cell of a
+# worker also runs on one BLAS thread (its bits then equal every later cell's: measured, a
+# Cholesky least-squares fit of 4000 samples otherwise differed in the 15th digit)
+import scipy.linalg  # noqa: F401
 from threadpoolctl import threadpool_limits
 
 from . import __version__, io, report, schedules

@@ -80,7 +80,13 @@ def test_table_6_1_ratio_and_summary(runs):
     assert c["reproduced"] is True
     assert c["measured"]["median_ratio"] == pytest.approx(2.0, abs=0.01)
     text = (folder / "summary.md").read_text()
-    assert "## Table 6.1, measured beside the thesis" in text and "| 40 | 8," in text
+    assert "## Table 6.1, measured beside the thesis" in text
+    row = next(line for line in text.splitlines() if line.startswith("| 40 |"))
+    n_s, n_d, ratio, *thesis = [c.strip() for c in row.strip("|").split("|")][1:]
+    # measured at smoke scale 7,800-8,000 samples of the single network for 40 mm (the test
+    # points are random), beside the thesis's 8,748 and 162
+    assert 6000 < int(n_s.replace(",", "")) < 10000 and float(ratio) == pytest.approx(2.0, abs=0.05)
+    assert thesis == ["8,748", "162", "2.07"]
 
 
 def test_triple_decomposition_of_dh12(runs):

@@ -220,3 +220,19 @@ def test_cache_finds_project_sources_like_importlib_without_importing_them():
         "assert mine[-1] is None and all(p is not None for p in mine[:-1])\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).parent.parent)
+
+
+def test_a_workers_first_cell_gives_the_bits_of_any_later_one():
+    """Every cell runs on one BLAS thread, the first of a fresh process too (scipy's OpenBLAS
+    is loaded lazily; a limit set before it loads would not bind it)."""
+    import subprocess
+    import sys
+    code = ("import sys, protocols; from suite.runner import run_cell; "
+            "cells = protocols.get('fig-6.3a').cells('quick', overrides={'n_test': 50}, "
+            "learners=['kbm-llms:solver=cholesky']); "
+            "[run_cell(cells[i]) for i in map(int, sys.argv[1:-1])]; "
+            "print(repr([r['mean'] for r in run_cell(cells[int(sys.argv[-1])])[1]]))")
+    out = [subprocess.run([sys.executable, "-c", code, *order], capture_output=True, text=True,
+                          check=True, cwd=Path(__file__).parent.parent).stdout
+           for order in (["23"], ["5", "23"])]
+    assert out[0] == out[1] and out[0].startswith("[")
