@@ -3,8 +3,6 @@ those of running it alone, written as soon as its cells are in while the workers
 next protocols' cells; every cell keeps its protocol's limits; a failure stays in its protocol."""
 import json
 import re
-import signal
-import time
 
 import pandas as pd
 import pytest
@@ -14,7 +12,7 @@ from suite import cli, runner
 from suite.cache import CellCache
 from suite.table import TIMING_COLUMNS
 
-from tests.test_sweeps import cli_process
+from tests.test_sweeps import cli_process, interrupt_after_first_cell
 
 SMALL = ["fig-3.8", "fig-6.3a", "fig-3.14"]
 
@@ -161,19 +159,9 @@ def test_bad_input_of_any_protocol_is_refused_before_any_cell(monkeypatch, tmp_p
 
 
 def test_ctrl_c_during_run_all_stops_at_once_and_keeps_finished_cells(tmp_path):
-    import diskcache
     cache, out = tmp_path / "cache", tmp_path / "out"
     p = cli_process(["all", "--scale", "smoke", "--quiet", "--out", str(out)], cache)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:          # until the first cell has finished
-        time.sleep(0.3)
-        if (cache / "cache.db").exists() and len(diskcache.Cache(str(cache))):
-            break
-    t0 = time.monotonic()
-    p.send_signal(signal.SIGINT)
-    code = p.wait(timeout=30)
-    stopped_s = time.monotonic() - t0
-    err = p.stderr.read()
+    code, stopped_s, err = interrupt_after_first_cell(p, cache)
     assert code == 130 and "cells finished and kept in the cache" in err, err
     assert stopped_s < 3.0
     assert not out.exists() or not [f for f in out.iterdir() if f.name.startswith(".")]

@@ -68,20 +68,25 @@ def test_sigkill_at_random_points_then_resume_gives_the_same_table(reference, tm
     assert not [f for f in (out / "fig-6.3a").iterdir() if f.name.startswith(".")]
 
 
-def test_ctrl_c_stops_at_once_and_keeps_finished_cells(tmp_path):
-    p = cli_process([*QUICK, "--out", str(tmp_path / "out"), "--set", "n_test=2000"],
-                    tmp_path / "cache")
+def interrupt_after_first_cell(p, cache: Path):
+    """Ctrl-C to the run `p` once its first cell is in `cache`: (exit code, seconds it took to
+    stop, stderr)."""
     import diskcache
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:          # until the first cell has finished
         time.sleep(0.3)
-        if (tmp_path / "cache" / "cache.db").exists() and len(diskcache.Cache(str(tmp_path / "cache"))):
+        if (cache / "cache.db").exists() and len(diskcache.Cache(str(cache))):
             break
     t0 = time.monotonic()
     p.send_signal(signal.SIGINT)
     code = p.wait(timeout=30)
-    stopped_s = time.monotonic() - t0
-    err = p.stderr.read()
+    return code, time.monotonic() - t0, p.stderr.read()
+
+
+def test_ctrl_c_stops_at_once_and_keeps_finished_cells(tmp_path):
+    p = cli_process([*QUICK, "--out", str(tmp_path / "out"), "--set", "n_test=2000"],
+                    tmp_path / "cache")
+    code, stopped_s, err = interrupt_after_first_cell(p, tmp_path / "cache")
     assert code == 130 and "cells finished and kept in the cache" in err, err
     assert stopped_s < 3.0            # within a second on an idle machine; these are shared
     assert not (tmp_path / "out" / "fig-6.3a").exists()   # no half-written output set
