@@ -55,8 +55,9 @@ STEP_RULES = ("refuse-uphill", "as-printed")
 # solver switches to LSMR, which never forms them but makes less progress per iteration.
 DENSE_MAX_PARAMS = 6561
 # The Woodbury solve (see _Woodbury) stops conjugate gradients at this relative residual of the
-# normal equations, below what the dense Cholesky leaves (~1e-15), and falls back to the dense
-# solve if it is not reached in PCG_MAXITER iterations (it takes 3-14 at d = 6).
+# normal equations (the dense Cholesky left 1.4e-14 on the bench cell's first step), or at the
+# rounding of N x itself, and falls back to the dense solve if neither is reached in
+# PCG_MAXITER iterations (it takes 3-16 at d = 6).
 PCG_TOL = 1e-14
 PCG_MAXITER = 50
 EPS = np.finfo(float).eps
@@ -329,7 +330,9 @@ class _Objective:
         self.n_vertices = B.shape[1]
         self._data_gram = None
         self._col_norms = None
-        self._woodbury = None  # set up by the first Woodbury step; False: B^T B ill-conditioned
+        # set up by the first Woodbury step; False: B^T B too ill-conditioned for it, or its
+        # solve failed WOODBURY_MAX_FAILURES steps in a row
+        self._woodbury = None
         self._woodbury_failures = 0
         self.woodbury_refused = False
         self.n_dense = 0  # Gauss-Newton steps solved by the dense Cholesky
@@ -389,12 +392,11 @@ class _Objective:
         return step
 
     def _normal_matrix(self, J, n_out):
-        V = self.n_vertices
-        self._gram()
+        V, G = self.n_vertices, self._gram()
         S = (J.T @ J).tocoo()
         N = np.zeros((V * n_out, V * n_out))
         for k in range(n_out):  # the data block is kron(I, B^T B): one copy per coordinate
-            N[k * V:(k + 1) * V, k * V:(k + 1) * V] = self._data_gram
+            N[k * V:(k + 1) * V, k * V:(k + 1) * V] = G
         N[S.row, S.col] += self.w_sym * S.data
         N[np.diag_indices_from(N)] += self._damping(np.trace(N), len(N))
         return N
@@ -403,8 +405,9 @@ class _Objective:
         self.n_dense += 1
         N = self._normal_matrix(J, n_out)
         try:
-            # The dominant cost of a fit (about 90 % at d = 6, m = 2187 on a quiet core, where
-            # LAPACK's dpotrf runs at ~3/4 of the BLAS's matrix-product speed: `make bench`).
+            # The dominant cost of a dense-solver fit (66-82 % at d = 6, m = 2187, where LAPACK's
+            # dpotrf runs at ~0.47 of the BLAS's matrix-product speed: `make bench`), which the
+            # Woodbury solver avoids.
             factor = scipy.linalg.cho_factor(N, overwrite_a=True, check_finite=False)
         except (np.linalg.LinAlgError, ValueError):  # N was overwritten: form it again
             return scipy.linalg.lstsq(self._normal_matrix(J, n_out), -g, check_finite=False)[0]
@@ -486,8 +489,9 @@ class KBMSymmetry(KBMBase):
         because B^T B is dense; the symmetry block J^T J is built sparse and added) and factors
         them; "woodbury" factors B^T B once per fit and per step only a matrix the size of the
         symmetry residues, preconditioning conjugate gradients on the same normal equations
-        (0.4 times the time of "cholesky" at d = 6, a quarter at d = 7; it needs
-        n_samples >= 3**d, and a step it cannot solve to 1e-14 is solved by "cholesky"); "lsmr"
+        (0.43-0.48 times the time of "cholesky" at d = 6 in `make bench`; it needs
+        n_samples >= 3**d and a well-conditioned B^T B, and a step it cannot solve is solved by
+        "cholesky"); "lsmr"
         runs up to 100 LSMR iterations on the stacked Jacobian (the sparse symmetry block and B
         as an operator) and never forms the normal equations; "auto" takes "woodbury" up to 6561
         parameters (3**d n_out; d = 7 with three outputs) when n_samples >= 3**d, "cholesky" up
