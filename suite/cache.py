@@ -151,9 +151,7 @@ class CellCache:
         except Exception:  # noqa: BLE001 - not what this cache writes: recompute
             self.db.delete(key)
             return None
-        if rows[0].get("protocol") != cell.protocol:  # stored by the protocol of cell.stream
-            rows = [{**r, "protocol": cell.protocol} for r in rows]
-        return cell.index, rows, artifacts
+        return cell.index, cell.own_rows(rows), artifacts  # maybe stored by a sharing protocol
 
     def put(self, cell, result) -> bool:
         _, rows, artifacts = result

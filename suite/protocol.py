@@ -63,6 +63,13 @@ class Cell:
                    *(_crc(k) for k in key)]
         return np.random.default_rng(np.random.SeedSequence(entropy))
 
+    def own_rows(self, rows: list[dict]) -> list[dict]:
+        """`rows` of this cell's computation under this cell's protocol name: a cell shared by
+        several protocols (`stream`) is run, or cached, under one of their names."""
+        if rows and rows[0].get("protocol") != self.protocol:
+            return [{**r, "protocol": self.protocol} for r in rows]
+        return rows
+
     def describe(self) -> str:
         grid = ", ".join(f"{k}={v}" for k, v in self.params if k not in ("splits",))
         return f"{self.learner} [{grid}] rep {self.repetition}"

@@ -129,17 +129,17 @@ def _stream(cells, jobs: int, on_cell, cache, scheduler, bar, limits, on_start=N
     experiment read by several protocols, `Protocol.cells_of`) with the same limits runs once:
     its rows are handed to each, under each one's name. Returns how many came from the cache; Ctrl-C raises
     Interrupted."""
-    todo, copies = [], {}
+    todo, kinds, copies = [], {}, {}  # copies: id of the cell that runs -> the cells it serves
     for cell in cells:
         hit = cache.get(cell) if cache is not None else None
         if hit is not None:
             on_cell(cell, *hit[1:], True)
-        elif (key := _identity(cell, limits)) in copies:
-            copies[key].append(cell)  # runs with the first of its kind
+        elif (key := _identity(cell, limits)) in kinds:
+            kinds[key].append(cell)  # runs with the first of its kind
         else:
-            copies[key] = [cell]
+            kinds[key] = copies[id(cell)] = [cell]
             todo.append(cell)
-    cached = kept = len(cells) - sum(len(same) for same in copies.values())
+    cached = kept = len(cells) - sum(len(same) for same in kinds.values())
     bar.update(cached)
     if cache is not None and cached:
         bar.set_postfix_str(f"{cached} cached")
@@ -149,14 +149,13 @@ def _stream(cells, jobs: int, on_cell, cache, scheduler, bar, limits, on_start=N
         if cache is not None:
             cache.put(cell, result)
         _, rows, artifacts = result
-        for copy in copies[_identity(cell, limits)]:
+        for copy in copies[id(cell)]:
             kept += 1
             bar.update()
-            on_cell(copy, rows if copy is cell else
-                    [{**r, "protocol": copy.protocol} for r in rows], artifacts, False)
+            on_cell(copy, copy.own_rows(rows), artifacts, False)
 
     def started(cell):
-        for copy in copies[_identity(cell, limits)]:
+        for copy in copies[id(cell)]:
             on_start(copy)
 
     try:

@@ -222,8 +222,8 @@ def normal_equations(d, m, seed, sigma=SIGMA, nu=0.5):
     from learners.kbm import symmetry
     Q, Y, _, _ = noisy_cell(d, m, seed=seed)
     est = KBMSymmetry()
-    Yn = (Y - Y.mean(0)) / np.ptp(Y - Y.mean(0))
-    B = est._design(Q - Q.mean(0))
+    Qn, Yn = est._normalized(Q, Y)[3:]
+    B = est._design(Qn)
     obj = symmetry._Objective(B, Yn, d, est.alpha, nu)
     J, _, _, g, E = obj._linearize(symmetry._llms(B, Yn))
     return obj, J, E, obj._normal_matrix(J, 3), -g
@@ -248,7 +248,8 @@ def test_woodbury_solve_equals_the_dense_cholesky(d, m):
     from learners.kbm import symmetry
     obj, J, E, N, b = normal_equations(d, m, seed=12)
     eps = N[0, 0] - obj._gram()[0, 0] - obj.w_sym * (J.T @ J)[0, 0]  # the damping on N's diagonal
-    x = symmetry._Woodbury(obj._gram(), 3, obj.tri, obj.w_sym).solve(J, E, b, eps)
+    x = symmetry._Woodbury(obj._gram(), 3, obj.tri, obj.w_sym).solve(
+        J, E, b, eps, obj.w_sym * float((E * E).sum()))
     dense = np.linalg.solve(N, b)
     assert np.linalg.norm(N @ x - b) <= 1e-13 * np.linalg.norm(b)
     # two backward-stable solves agree to the conditioning of N (1e7 to 1e10 here)

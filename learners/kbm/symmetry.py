@@ -273,9 +273,10 @@ class _Woodbury:
         Ginv = scipy.linalg.cho_solve(factor, np.eye(V), check_finite=False)
         self.Ginv = 0.5 * (Ginv + Ginv.T)
 
-    def solve(self, J, E, b, eps):
+    def solve(self, J, E, b, eps, sym_trace):
         """x with N x = b, or None if the capacitance is not positive definite or conjugate
-        gradients do not converge (the caller then solves densely)."""
+        gradients do not converge (the caller then solves densely). E: the entries of J by
+        residue, vertex and coordinate; sym_trace = w |J|_F^2."""
         n_out, V = self.n_out, len(self.G)
         K = _capacitance(self.Ginv, self.tri, E, 1.0 / self.w_sym)
         try:
@@ -298,7 +299,7 @@ class _Woodbury:
         # Converged: a residual of PCG_TOL |b|, or one at the rounding of N x itself
         # (machine epsilon |N| |x|, |N| bounded by |G|_1 + w |J|_F^2 + eps), which is what
         # the dense solve leaves when N is ill-conditioned.
-        norm_N = self.norm_G + self.w_sym * float((E * E).sum()) + eps
+        norm_N = self.norm_G + sym_trace + eps
         norm_b = np.linalg.norm(b)
         x = precondition(b)
         r = b - normal(x)
@@ -384,8 +385,9 @@ class _Objective:
         if self._woodbury is False:
             return None
         # the same damping as the dense N's: trace(w J^T J) is w |J|_F^2
-        eps = self._damping(n_out * np.trace(G) + self.w_sym * float((E * E).sum()), n_out * len(G))
-        step = self._woodbury.solve(J, E, -g, eps)
+        sym_trace = self.w_sym * float((E * E).sum())
+        eps = self._damping(n_out * np.trace(G) + sym_trace, n_out * len(G))
+        step = self._woodbury.solve(J, E, -g, eps, sym_trace)
         self._woodbury_failures = 0 if step is not None else self._woodbury_failures + 1
         if self._woodbury_failures >= WOODBURY_MAX_FAILURES:
             self._woodbury = False
@@ -559,15 +561,7 @@ class KBMSymmetry(KBMBase):
         (n_samples, n_outputs). Returns self."""
         X, Y = self._validate_fit(X, y)
         d = X.shape[1]
-        if self.normalize:
-            theta_mean, y_mean = X.mean(0), Y.mean(0)
-            Yc = Y - y_mean
-            y_scale = float(Yc.max() - Yc.min())  # one range for all coordinates (Eq. 4.20)
-            if not y_scale > 0:
-                y_scale = 1.0
-        else:
-            theta_mean, y_mean, y_scale = np.zeros(d), np.zeros(Y.shape[1]), 1.0
-        Qn, Yn = X - theta_mean, (Y - y_mean) / y_scale
+        theta_mean, y_mean, y_scale, Qn, Yn = self._normalized(X, Y)
         B = self._design(Qn)
         if self.init == "linear":
             C = linear_control_net(Qn, Yn, spread=self.alpha)
@@ -616,6 +610,19 @@ class KBMSymmetry(KBMBase):
         if history is not None:
             self.history_ = history
         return self
+
+    def _normalized(self, X, Y):
+        """(theta_mean, y_mean, y_scale, Qn, Yn): the data the fit works on (Eq. 4.20/4.21 when
+        `normalize`), validated X (n_samples, n_dof) and Y (n_samples, n_outputs)."""
+        if self.normalize:
+            theta_mean, y_mean = X.mean(0), Y.mean(0)
+            Yc = Y - y_mean
+            y_scale = float(Yc.max() - Yc.min())  # one range for all coordinates (Eq. 4.20)
+            if not y_scale > 0:
+                y_scale = 1.0
+        else:
+            theta_mean, y_mean, y_scale = np.zeros(X.shape[1]), np.zeros(Y.shape[1]), 1.0
+        return theta_mean, y_mean, y_scale, X - theta_mean, (Y - y_mean) / y_scale
 
     def fit_memory(self, n_samples: int, n_features: int, n_outputs: int = 1) -> int:
         """Bytes a fit allocates at least: the design matrix and, with the dense solver, the

@@ -178,7 +178,8 @@ def bench_kbm_symmetry() -> None:
           f"solves {n_solves * t_chol:.1f} s = {n_solves * t_chol / t_dense:.0%} of the fit")
 
     # The default solver, Woodbury: per step the capacitance matrix of the residues and its factor.
-    obj = symmetry._Objective(*model_data(model, Q, Y), 6, model.alpha, 0.5)
+    Qn, Yn = model._normalized(Q, Y)[3:]
+    obj = symmetry._Objective(model._design(Qn), Yn, 6, model.alpha, 0.5)
     J, _, _, g, E = obj._linearize(symmetry._llms(obj.B, obj.Y))
     wood = symmetry._Woodbury(obj._gram(), 3, obj.tri, obj.w_sym)
     t_cap = best_of(lambda: symmetry._capacitance(wood.Ginv, obj.tri, E, 1.0 / obj.w_sym), 3)
@@ -211,12 +212,6 @@ def bench_kbm_symmetry() -> None:
     print(f"  round-off: with each dense normal matrix perturbed by 1e-15 relative the final loss "
           f"is {other.loss_curve_[-1]:.6g} instead of {dense.loss_curve_[-1]:.6g}, predictions "
           f"differ by up to {diff:.3g} mm")
-
-
-def model_data(model, Q, Y):
-    """The normalized design matrix and outputs a KBMSymmetry fit works on (Eq. 4.20/4.21)."""
-    Yc = Y - Y.mean(0)
-    return model._design(Q - Q.mean(0)), Yc / float(Yc.max() - Yc.min())
 
 
 def bench_dbm() -> None:
