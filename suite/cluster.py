@@ -38,7 +38,9 @@ def run(cells, scheduler, on_result, jobs: int = 2, on_start=None) -> None:
 
     client, own = client_for(scheduler, jobs)
     try:
-        by_key = {f"cell-{cell_key(c)}": c for c in cells}
+        # one task per cell given, even for two equal cells (one stream may hold a cell twice,
+        # under two protocols' limits)
+        by_key = {f"cell-{cell_key(c)}-{i}": c for i, c in enumerate(cells)}
         futures = []
         for key, cell in by_key.items():
             futures.append(client.submit(run_cell, cell, key=key, pure=False))
