@@ -30,7 +30,7 @@ import os
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-PROJECT = ("suite", "learners", "robots")
+PROJECT = ("suite", "learners", "robots", "protocols")
 ALWAYS = ("suite.schedules", "suite.protocol", "suite.runner", "suite.metrics")
 CACHEABLE = {"ok", "invalid"}
 FORMAT = 2  # bump when the stored value's layout or the key's recipe changes
