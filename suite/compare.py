@@ -23,7 +23,9 @@ LEGACY = {**{f"{s}_mm": s for s in STATS}, **{f"{s}_err": s for s in STATS},
           "x_range_mm": "range", "torque_range_norm_Nm": "range"}
 COMPARED = (*STATS, "noise")
 # learner specs renamed by the redesign: cmp-fk-6dof named LWPR by its class path
-LEARNER_RENAMES = {"learners.lwpr:LWPR": "lwpr"}
+LEARNER_RENAMES = {"learners.lwpr:LWPR": "lwpr",
+                   # chapter 7 (issue 20): the fill word of the largest coordinate's noise
+                   "kbm-pls:e_max=measured-noise": "kbm-pls:e_max=measured-noise-max"}
 KEYS = ("learner", "split", "repetition", "n_train", "noise_deg", "noise_pct", "delta_deg",
         "batch_size", "robot", "time_s")
 

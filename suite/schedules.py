@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 import learners
+from learners import fill
 
 from .data import Data
 from .metrics import error_stats
@@ -60,11 +61,6 @@ def require(spec: str) -> None:
         raise Skipped(f"{NOT_INSTALLED}: learner {name!r} needs " + "; ".join(missing))
 
 
-# parameter values the data fills in per cell, and the stand-in each is validated with before a
-# run (suite.data.kinematics: the measured noise; suite.data.armar: the inbuilt FK as init)
-FILLED_IN = {"measured-noise": 1e-3, "measured-noise-per-coordinate": 1e-3, "inbuilt-fk": "zero"}
-
-
 def check_learner(protocol, spec: str) -> None:
     """Refuse, before any cell runs, a learner spec that cannot run on `protocol`: a bad name,
     parameter or value (the learner's own constraints), an online protocol without
@@ -72,10 +68,8 @@ def check_learner(protocol, spec: str) -> None:
     from .protocol import UsageError
 
     parsed = learners.parse_spec(spec)
-    # parameters the data fills in per cell are checked with a stand-in value
-    probe = learners.LearnerSpec(parsed.name, {k: (FILLED_IN[v] if isinstance(v, str)
-                                                    and v in FILLED_IN else v)
-                                               for k, v in parsed.params.items()})
+    # parameters given as fill words (learners.fill) are checked with their stand-in values
+    probe = learners.LearnerSpec(parsed.name, fill.stand_ins(parsed.params))
     learners.create(probe, validate=True)
     cls = learners.resolve(parsed.name)
     if protocol.schedule == "online" and not callable(getattr(cls, "partial_fit", None)):
@@ -139,6 +133,7 @@ def new_model(cell, data: Data):
     if "random_state" in params and params["random_state"] is None:
         seed = cell.rng("learner", cell.learner, cell.params).integers(2**31 - 1)
         model.set_params(random_state=int(seed))
+    fill.fill(model, data.fills, f"the data of protocol {cell.protocol!r}")
     return data.prepare(model) if data.prepare is not None else model
 
 

@@ -129,14 +129,15 @@ def test_a_file_with_too_short_trials_is_refused(tmp_path, capsys):
 def test_measured_noise_fills_pooled_and_per_coordinate_e_max(rec):
     # Table 7.2's two readings of e_max: the largest per-coordinate mean |vision - truth| for
     # every output, or each coordinate's own mean; computed here from the recording directly
+    from learners.fill import fill
     from learners.kbm.pls import KBMPartialLeastSquares
 
     learn = rec.learn(1)
     means = np.abs(rec.vision[learn] - rec.mocap[learn]).mean(axis=0)
     assert len(set(np.round(means, 6))) == 3  # the readings differ on this recording
-    prepare = armar._prepare({}, rec, learn, means, 0)
-    pooled = prepare(KBMPartialLeastSquares(e_max="measured-noise"))
-    per = prepare(KBMPartialLeastSquares(e_max="measured-noise-per-coordinate"))
+    values = armar._fills(rec, learn, means)
+    pooled = fill(KBMPartialLeastSquares(e_max="measured-noise-max"), values)
+    per = fill(KBMPartialLeastSquares(e_max="measured-noise-per-coordinate"), values)
     assert pooled.e_max == means.max()
     np.testing.assert_array_equal(per.e_max, means)
     fit = per.fit(rec.Q[learn][:400], rec.vision[learn][:400])

@@ -9,6 +9,7 @@ import pytest
 from threadpoolctl import threadpool_limits
 
 import learners
+from learners.fill import fill
 import robots
 from learners.kbm.pls import KBMPartialLeastSquares
 from learners.kbm.symmetry import KBMSymmetry
@@ -69,10 +70,13 @@ def test_measured_noise_fills_pooled_and_per_coordinate():
     protocol = protocols.get("fig-6.7b")
     for spec in protocol.learners:
         check_learner(protocol, spec)      # the fill words pass the up-front check
-    prepare = kinematics.with_measured_noise(0.02, np.array([0.01, 0.03, 0.02]))
-    pooled = prepare(learners.create("kbm-pls:e_max=measured-noise"))
-    per = prepare(learners.create("kbm-pls:e_max=measured-noise-per-coordinate"))
-    assert pooled.e_max == 0.02 and per.e_max == (0.01, 0.03, 0.02)
+    values = kinematics.noise_fills(0.02, np.array([0.01, 0.03, 0.02]))
+    pooled = fill(learners.create("kbm-pls:e_max=measured-noise"), values)
+    largest = fill(learners.create("kbm-pls:e_max=measured-noise-max"), values)
+    per = fill(learners.create("kbm-pls:e_max=measured-noise-per-coordinate"), values)
+    assert pooled.e_max == 0.02 and largest.e_max == 0.03 and per.e_max == (0.01, 0.03, 0.02)
+    with pytest.raises(ValueError, match="does not measure 'inbuilt-fk'.*measures: measured-"):
+        fill(learners.create("kbm-delta:init=inbuilt-fk"), values)
 
 
 def test_positions_fill_each_coordinate_its_own_noise():
@@ -81,7 +85,7 @@ def test_positions_fill_each_coordinate_its_own_noise():
                 tuple(sorted({"robot": "dh3", "delta_deg": 45.0, "noise_deg": 2.0, "n_train": 300,
                               "n_test": 10, "splits": ("intra",)}.items())), 0, 0)
     data = kinematics.positions(cell)
-    model = data.prepare(learners.create(cell.learner))
+    model = fill(learners.create(cell.learner), data.fills)
     assert len(model.e_max) == 3
     # pooled over the coordinates, the per-coordinate values are the cell's coord_noise_mm
     assert math.isclose(np.mean(model.e_max) * 1000.0, data.columns["coord_noise_mm"],

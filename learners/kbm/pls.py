@@ -9,6 +9,7 @@ import numpy as np
 from numba import njit
 from sklearn.utils._param_validation import Interval, StrOptions
 
+from ..fill import words
 from ..linear import ALPHA
 from . import FORM, KBMBase
 
@@ -105,9 +106,9 @@ def reconstruct(us: np.ndarray, ps: np.ndarray, qs: np.ndarray, n_params: int) -
     return c
 
 
-# Words a harness replaces by a number before fitting (bodyschema's kinematics data sets e_max to
-# the measured noise of each cell); accepted as parameter values, refused by fit.
-FILLED_IN = ("measured-noise", "measured-noise-per-coordinate")
+# Fill words (learners.fill) a harness replaces by the measured noise before fitting; accepted
+# as parameter values, refused by fit.
+FILLED_IN = words("measured-noise", "measured-noise-max", "measured-noise-per-coordinate")
 
 
 class KBMPartialLeastSquares(KBMBase):
@@ -125,9 +126,10 @@ class KBMPartialLeastSquares(KBMBase):
         threshold (Fig. 6.7b's "mean prediction error for each coordinate" read as one e_max
         per coordinate), a float one for all. 0 runs to k_max: the least-squares solution when
         n_samples >= 3**n_dof. The thesis sets it to the per-coordinate error the sensor noise
-        causes (38 mm for sigma = 3 deg, Fig. 6.7a). "measured-noise" and
-        "measured-noise-per-coordinate" stand for that number (pooled, or one per coordinate)
-        until the harness fills it in; fit refuses them.
+        causes (38 mm for sigma = 3 deg, Fig. 6.7a). The fill words "measured-noise",
+        "measured-noise-max" and "measured-noise-per-coordinate" (learners.fill) stand for that
+        number (pooled, the largest coordinate's, or one per coordinate) until the harness
+        fills it in; fit refuses them.
     k_max : int or None, default None
         Most projections per output dimension; None means 3**n_dof.
     """
@@ -135,7 +137,7 @@ class KBMPartialLeastSquares(KBMBase):
     _parameter_constraints = {
         "alpha": ALPHA, "form": FORM,
         "e_max": [Interval(Real, 0.0, math.inf, closed="left"), "array-like",
-                  StrOptions(set(FILLED_IN))],
+                  StrOptions(FILLED_IN)],
         "k_max": [Interval(Integral, 1, None, closed="left"), None],
     }
 

@@ -39,7 +39,10 @@ class Data:
     range: the extent of the true quantity in `unit` (norm of the per-coordinate ranges), the
         scale of "relative" errors; NaN where not measured.
     columns: further columns of every row (e.g. the per-coordinate noise, n_dof).
-    prepare: model -> model, run on every new model (e.g. fill `e_max=measured-noise`).
+    fills: the fill words (`learners.fill`) this data measures, word -> value: a new model's
+        parameters given as one of them (e.g. `e_max=measured-noise`) get the value.
+    prepare: model -> model, run on every new model after the fills (e.g. a decomposition's
+        layout).
     model_columns: model -> dict of columns measured on the fitted model.
     start: a predictor (X -> predictions) of the body the learner starts from; an online
         schedule measures it at 0 samples learned.
@@ -62,6 +65,7 @@ class Data:
     noise: float = float("nan")
     range: float = float("nan")
     columns: dict[str, Any] = field(default_factory=dict)
+    fills: dict[str, Any] = field(default_factory=dict)
     prepare: Callable[[Any], Any] | None = None
     model_columns: Callable[[Any], dict] | None = None
     start: Callable[[np.ndarray], np.ndarray] | None = None

@@ -607,7 +607,6 @@ class Observed:
 
 
 CHANNELS = ("vision", "fk")
-FILL = {"measured-noise", "measured-noise-per-coordinate", "inbuilt-fk", "joint-range"}
 
 
 class Pretrained:
@@ -680,20 +679,18 @@ def cached_fk_net(rec: Recording, learn: np.ndarray, alpha=None) -> np.ndarray:
     return C
 
 
-def _prepare(p, rec, learn, coord_noise_m, seed):
+def _fills(rec, learn, coord_noise_m) -> dict:
+    """The fill words (`learners.fill`) a chapter-7 cell measures, from its training data."""
+    limits = robots.load(armar3.NAME).joint_ranges
+    return {"measured-noise": float(coord_noise_m.mean()),
+            "measured-noise-max": float(coord_noise_m.max()),
+            "measured-noise-per-coordinate": coord_noise_m.copy(),
+            "inbuilt-fk": lambda params: cached_fk_net(rec, learn, params.get("alpha")),
+            "joint-range": limits[:, 1] - limits[:, 0]}
+
+
+def _prepare(p, rec, seed):
     def prepare(model):
-        params = model.get_params(deep=False) if hasattr(model, "get_params") else {}
-        fill = {k: v for k, v in params.items() if isinstance(v, str) and v in FILL}
-        for key, value in fill.items():
-            if value == "measured-noise":
-                model.set_params(**{key: float(coord_noise_m.max())})
-            elif value == "measured-noise-per-coordinate":
-                model.set_params(**{key: coord_noise_m.copy()})
-            elif value == "inbuilt-fk":
-                model.set_params(**{key: cached_fk_net(rec, learn, params.get("alpha"))})
-            elif value == "joint-range":
-                lim = robots.load(armar3.NAME).joint_ranges
-                model.set_params(**{key: lim[:, 1] - lim[:, 0]})
         if "return_misses" in inspect.signature(model.predict).parameters:
             init = None
             if p.get("lwpr_init") == "fk-all":
@@ -714,11 +711,12 @@ def trials(cell) -> Data:
     the ground truth. Parameters: n_learn (5,000), max_eval (at most this many test samples per
     split, evenly spread; smoke runs), lwpr_init="fk-all" (Table 7.6: LWPR first learns the
     inbuilt FK at the configurations of all trials, every lwpr_init_every-th of them). Learner
-    parameters given as 'measured-noise' become the mean per-coordinate |vision - truth| of the
-    training data, the largest of the three (PLS-1's e_max, m), 'measured-noise-per-coordinate'
-    the three means, one per output, 'inbuilt-fk' the control net of `fk_control_net`
-    (δ-rule init), 'joint-range' the range of each joint's limits (LWPR's norm_in: "the
-    expected variation" of the inputs, as the library's documentation advises).
+    parameters given as fill words (`learners.fill`): 'measured-noise-max' becomes the largest
+    of the three per-coordinate means |vision - truth| of the training data (PLS-1's e_max, m),
+    'measured-noise' their mean, 'measured-noise-per-coordinate' the three means, one per
+    output, 'inbuilt-fk' the control net of `fk_control_net` (δ-rule init), 'joint-range' the
+    range of each joint's limits (LWPR's norm_in: "the expected variation" of the inputs, as
+    the library's documentation advises).
 
     A recorded channel (learner `Observed`): its values as test inputs, the ground truth as
     truth; splits "all" (Euclidean), "x", "y", "z" (absolute coordinate errors) over all
@@ -749,7 +747,8 @@ def trials(cell) -> Data:
                 range=float(np.linalg.norm(np.ptp(rec.mocap[learn], axis=0)) * 1000.0),
                 columns={"coord_noise_mm": float(coord_noise_m.max()) * 1000.0, "n_dof": N_DOF,
                          "source": rec.source},
-                prepare=_prepare(p, rec, learn, coord_noise_m, cell.seed),
+                fills=_fills(rec, learn, coord_noise_m),
+                prepare=_prepare(p, rec, cell.seed),
                 # LWPR leaves queries without a trustworthy receptive field unanswered (NaN):
                 # the tables count them as misses (Table 7.3), the metric scores the rest
                 allows_misses=True)
@@ -1039,10 +1038,10 @@ THESIS = {
 
 # ---------------------------------------------------------------------------- the chapter's learners
 
-# Placeholders ('measured-noise', 'inbuilt-fk', 'joint-range') are filled per cell by `trials`.
+# Fill words (learners.fill: 'measured-noise-max', 'inbuilt-fk', 'joint-range', ...) are filled per cell by `trials`.
 VISION = "suite.data.armar:Observed:channel=vision"
 FK = "suite.data.armar:Observed:channel=fk"
-PLS = "kbm-pls:e_max=measured-noise"
+PLS = "kbm-pls:e_max=measured-noise-max"
 # the variant reading of Table 7.2's e_max: each coordinate's own mean |vision - truth|
 PLS_PER_COORDINATE = "kbm-pls:e_max=measured-noise-per-coordinate"
 # LWPR as the reference library's documentation advises: inputs and outputs normalized by their

@@ -25,8 +25,6 @@ from ..sampling import SAMPLERS, grid, joint_noise, sample_intra
 from . import Data, TestSet, robot, robot_of
 
 QUANTITY, UNIT = "position error", "mm"
-MEASURED_NOISE = "measured-noise"
-MEASURED_NOISE_PER_COORDINATE = "measured-noise-per-coordinate"
 
 
 def errors_mm(pred, truth):
@@ -34,24 +32,20 @@ def errors_mm(pred, truth):
     return euclidean_errors(pred, truth, 1000.0)
 
 
-def with_measured_noise(coord_noise_m: float, per_coordinate_m=None):
-    """Learner parameters given as 'measured-noise' (e.g. `kbm-pls:e_max=measured-noise`, Fig.
-    6.7b) become the mean per-coordinate error that the joint noise causes in this cell's
-    training data, in m, pooled over the coordinates: what an experimenter measures in
-    simulation. 'measured-noise-per-coordinate' becomes that error of each coordinate on its
-    own, a tuple (n_outputs,) (`per_coordinate_m`; the pooled value if not given)."""
+def noise_fills(coord_noise_m: float, per_coordinate_m=None, body=None) -> dict:
+    """The fill words (`learners.fill`) a kinematics cell measures: 'measured-noise' is the mean
+    per-coordinate error that the joint noise causes in this cell's training data, in m, pooled
+    over the coordinates (what an experimenter measures in simulation; Fig. 6.7b's e_max),
+    'measured-noise-max' the largest coordinate's, 'measured-noise-per-coordinate' each
+    coordinate's on its own, a tuple (n_outputs,) (`per_coordinate_m`; the pooled value if not
+    given), 'joint-range' the range of each joint of the cell's robot `body` (rad)."""
     per = tuple(float(x) for x in np.atleast_1d(
         coord_noise_m if per_coordinate_m is None else per_coordinate_m))
-    values = {MEASURED_NOISE: coord_noise_m, MEASURED_NOISE_PER_COORDINATE: per}
-
-    def prepare(model):
-        if hasattr(model, "get_params"):
-            fill = {k: values[v] for k, v in model.get_params(deep=False).items()
-                    if isinstance(v, str) and v in values}
-            if fill:
-                model.set_params(**fill)
-        return model
-    return prepare
+    out = {"measured-noise": coord_noise_m, "measured-noise-max": max(per),
+           "measured-noise-per-coordinate": per}
+    if body is not None:
+        out["joint-range"] = body.joint_ranges[:, 1] - body.joint_ranges[:, 0]
+    return out
 
 
 FIXED_EXTRA = re.compile(r"extra(\d+(?:\.\d+)?)$")
@@ -97,7 +91,7 @@ def _data(cell, Q, Y, v_mm, coord_noise_m, per_coord_m, body, coordinate, **extr
     return Data(Q, Y, tests, QUANTITY, UNIT, errors_mm, noise=v_mm,
                 range=_range_mm(next(iter(tests.values())).truth),
                 columns={"coord_noise_mm": coord_noise_m * 1000.0, "n_dof": body.n_dof},
-                prepare=with_measured_noise(coord_noise_m, per_coord_m), **extra)
+                fills=noise_fills(coord_noise_m, per_coord_m, body), **extra)
 
 
 def positions(cell) -> Data:
