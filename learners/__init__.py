@@ -22,7 +22,10 @@ import json
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 
-__all__ = ["LearnerError", "available", "create", "parse_spec", "resolve"]
+# `fill` is the module of the fill words (`learners.fill`); the plug-in modules are public by
+# the plug-in contract (their own __all__ lists their names)
+__all__ = ["LearnerError", "LearnerSpec", "available", "create", "describe", "fill", "parse_spec",
+           "resolve"]
 
 GROUP = "bodyschema.learners"
 

@@ -1,4 +1,10 @@
-"""Kinematic Bézier Maps (thesis chapter 3.2 and 4) as scikit-learn estimators."""
+"""Kinematic Bézier Maps (thesis chapter 3.2 and 4) as scikit-learn estimators.
+
+Modules: `basis` (the rational Bézier basis, Eq. 3.15-3.26), `geometry` (questions about a
+control net: subdivision, the quartic of a diagonal path, derivative frames, isosceles
+residues), `init` (starting nets, Alg. 8), `pose` (orientation outputs), the learners `delta`
+(δ-rule), `pls` (PLS-1), `symmetry` (symmetry-constrained fit), and here the least-squares fit.
+"""
 from __future__ import annotations
 
 import math
@@ -14,7 +20,11 @@ from .pose import targets_to_pose
 
 FORM = [StrOptions(set(basis.FORMS))]
 
-__all__ = ["KBMBase", "KBMLeastSquares"]
+# What code outside learners/ may import: the two classes here and these modules (imported on
+# first use, `from learners.kbm import geometry`; their own __all__, where they have one, says
+# which of their names are public).
+__all__ = ["KBMBase", "KBMLeastSquares",
+           "basis", "delta", "geometry", "init", "pls", "pose", "symmetry"]
 
 
 class KBMBase(LinearBasisRegressor):
