@@ -1,7 +1,7 @@
 """Protocols: one module per figure or table of the thesis, each defining `PROTOCOL`.
 
 Protocols of the generic kinds of data (kinematics, dynamics) are modules of this package. A
-study with code of its own (chapter 7's ARMAR-IIIb, the illustrations of chapters 2-4, the
+study with code of its own (chapter 7's ARMAR-IIIb, the illustrations of chapters 3-4, the
 decomposition of chapter 5) is a subpackage: its data, recording format, adapters, the thesis's
 numbers, figures and scenes beside its protocol modules, which are the ones named like a
 protocol id (`fig_*`, `table_*`, `cmp_*`). Other packages can add protocols through the

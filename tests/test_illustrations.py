@@ -1,6 +1,7 @@
-"""The illustrations of chapters 2-4 (fig-3.1 ... fig-4.6) end to end through the CLI at smoke
-scale (= full scale for these): outputs, claims, and each scene's entity tree as its protocol's
-description states it, read back from the recording. About 45 s in all on one core."""
+"""The illustrations of chapters 3-4 (fig-3.1 ... fig-4.6, protocols/illustrations/) end to end
+through the CLI at smoke scale (= full scale for these): outputs, claims, and each scene's entity
+tree as its protocol's description states it, read back from the recording; and the net geometry
+they measure with (learners.kbm.geometry). About 45 s in all on one core."""
 import json
 
 import numpy as np
@@ -96,21 +97,46 @@ def test_scene(pid, tmp_path):
 def test_subdivision_and_quartic_geometry():
     """The blossom's sub-nets and the diagonal path's quartic, on an exact net of dh2, without
     the harness."""
-    from learners.kbm import KBMLeastSquares
-    from suite.data import illustrations as ill, robot
+    from learners.kbm import KBMLeastSquares, geometry
+    from protocols.illustrations.data import hull_excess_mm
+    from suite.data import robot
 
     body = robot("dh2")
     Q = np.random.default_rng(1).uniform(-1.5, 1.5, (18, 2))
     model = KBMLeastSquares().fit(Q, body.fk(Q))
     C = model.control_points_
-    S, alphas, centres = ill.subdivide(C, [(-0.3, 0.5), (0.1, 0.7)])
+    S, alphas, centres = geometry.subdivide(C, [(-0.3, 0.5), (0.1, 0.7)])
     Qs = np.c_[np.linspace(-0.3, 0.5, 20), np.linspace(0.1, 0.7, 20)]
-    assert np.abs(ill.sub_eval(S, alphas, centres, Qs) - model.predict(Qs)).max() < 1e-12
-    assert ill.hull_excess_mm(ill.sub_eval(S, alphas, centres, Qs), S) < 1e-9
-    P, W = ill.quartic_polygon(C)
+    assert np.abs(geometry.sub_eval(S, alphas, centres, Qs) - model.predict(Qs)).max() < 1e-12
+    assert hull_excess_mm(geometry.sub_eval(S, alphas, centres, Qs), S) < 1e-9
+    P, W = geometry.quartic_polygon(C)
     s = np.linspace(-3.0, 3.0, 50)
-    assert np.abs(ill.quartic_eval(P, W, s) - body.fk(np.c_[s, s])).max() < 1e-12
+    assert np.abs(geometry.quartic_eval(P, W, s) - body.fk(np.c_[s, s])).max() < 1e-12
 
+
+
+def test_frames_and_isosceles_residues_of_an_exact_net():
+    """Derivative frames are rotations placed at the model's positions; an exact 3-DoF net has
+    isosceles triangles exactly where Eq. 4.11 puts them."""
+    from learners.kbm import KBMLeastSquares, geometry, symmetry
+    from suite.data import robot
+
+    body = robot("dh2")
+    Q = np.random.default_rng(2).uniform(-1.5, 1.5, (18, 2))
+    model = KBMLeastSquares().fit(Q, body.fk(Q))
+    Qt = np.random.default_rng(3).uniform(-1.0, 1.0, (30, 2))
+    assert np.abs(geometry.kbm_eval(model.control_points_, Qt) - model.predict(Qt)).max() < 1e-12
+    T = geometry.derivative_frames(model.control_points_, Qt, 0.5)
+    R = T[:, :3, :3]
+    assert np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max() < 1e-12
+    assert np.abs(T[:, :3, 3] - model.predict(Qt)).max() < 1e-12
+
+    body = robot("dh3")
+    Q = np.random.default_rng(4).uniform(-1.5, 1.5, (54, 3))
+    C = KBMLeastSquares().fit(Q, body.fk(Q)).control_points_
+    res = geometry.isosceles_residues(C).max(axis=1)
+    _, _, iso = symmetry.triangles(3)
+    assert res[iso].max() < 1e-9 and res[~iso].min() > 1e-6
 
 def test_web_viewer_command_and_url(tmp_path):
     rrd = tmp_path / "recording.rrd"

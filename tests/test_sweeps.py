@@ -213,7 +213,7 @@ def test_cache_finds_project_sources_like_importlib_without_importing_them():
         "import importlib.util, sys\n"
         "from pathlib import Path\n"
         "from suite import cache\n"
-        "names = ['suite.plotting', 'suite.plotting.illustrations', 'suite.data.kinematics',\n"
+        "names = ['suite.plotting', 'protocols.illustrations.figures', 'suite.data.kinematics',\n"
         "         'learners.kbm.symmetry', 'robots', 'suite.plotting.no_such_module']\n"
         "mine = [cache._origin(n) for n in names]\n"
         "assert 'suite.plotting' not in sys.modules, 'located by importing'\n"

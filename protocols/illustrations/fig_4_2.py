@@ -1,8 +1,9 @@
 """Fig. 4.2: the δ-rule learns a torus from samples uniform over the whole configuration space
 (thesis l. 1877-1887)."""
 from suite import claims
-from suite.plotting.illustrations import torus_sequence
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import torus_sequence
 
 LEARNER = "kbm-delta:form=spline,learning_rate=0.5"
 FRAMES = (3, 10, 30, 100, 300, 1000, 3000)
@@ -28,7 +29,7 @@ PROTOCOL = Protocol(
                  "samples. Recording (timeline `samples`): torus/truth (static), torus/learned, "
                  "world/control_net/<learner>/{vertices,polygons}, curves/grid/<learner>/{mean,"
                  "median}, world/test/grid/..., world/train/..."),
-    data="suite.data.illustrations:torus_stream",
+    data="protocols.illustrations.data:torus_stream",
     schedule="online",
     learners=(LEARNER,),
     fixed={"robot": "dh2", "delta_deg": 180.0, "n_grid": 30, "n_checkpoints": 15,
@@ -41,5 +42,5 @@ PROTOCOL = Protocol(
     ),
     figure=figure,
     figure_artifacts=("torus", "trace_pred"),
-    drawers=("suite.recording.illustrations:draw_torus",),
+    drawers=("protocols.illustrations.scene:draw_torus",),
 )

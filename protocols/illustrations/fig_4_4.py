@@ -1,7 +1,8 @@
 """Fig. 4.4: one δ-rule update after the last link doubles (thesis l. 1922-1932)."""
 from suite import claims
-from suite.plotting.illustrations import adaptation
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import adaptation
 
 LEARNER = "kbm-delta:init=robot:dh2,learning_rate=1.0"
 SCALE = Scale({"n_total": [1]})
@@ -27,7 +28,7 @@ PROTOCOL = Protocol(
                  "Recording (timeline `samples`, 0 and 1): adaptation/model, "
                  "adaptation/new_workspace, adaptation/old_workspace, adaptation/sample (static), "
                  "world/control_net/<learner>/{vertices,polygons}, world/test/{sample,grid}/..."),
-    data="suite.data.illustrations:one_sample",
+    data="protocols.illustrations.data:one_sample",
     schedule="online",
     learners=(LEARNER,),
     fixed={"robot": "dh2", "tool_mm": 200.0, "start_robot": "dh2", "sample_deg": (30.0, 40.0),
@@ -51,5 +52,5 @@ PROTOCOL = Protocol(
     ),
     figure=figure,
     figure_artifacts=("adaptation", "trace_pred"),
-    drawers=("suite.recording.illustrations:draw_adaptation",),
+    drawers=("protocols.illustrations.scene:draw_adaptation",),
 )

@@ -1,8 +1,9 @@
 """Fig. 3.1: a PSOM (Lagrange interpolation) of a torus segment and its extrapolation (thesis
 l. 1029-1033)."""
 from suite import claims
-from suite.plotting.illustrations import psom_extrapolation
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import psom_extrapolation
 
 LEARNER = "psom:nodes_per_dim=5,fit_mode=grid"
 RINGS = (60.0, 90.0, 135.0, 180.0)
@@ -28,7 +29,7 @@ PROTOCOL = Protocol(
                  "psom/torus, psom/surface (clipped to twice the torus, coloured by error), "
                  "psom/nodes, world/robot/config_k/..., world/test/<split>/{truth, "
                  "psom_nodes_per_dim_5_fit_mode_grid/{pred,error}}."),
-    data="suite.data.illustrations:psom_torus",
+    data="protocols.illustrations.data:psom_torus",
     learners=(LEARNER,),
     fixed={"robot": "dh2", "span_deg": 45.0, "delta_deg": 45.0, "n_test": 500, "n_grid": 40,
            "rings_deg": RINGS,
@@ -49,5 +50,5 @@ PROTOCOL = Protocol(
     ),
     figure=figure,
     figure_artifacts=("grid", "nodes"),
-    drawers=("suite.recording.illustrations:draw_psom",),
+    drawers=("protocols.illustrations.scene:draw_psom",),
 )

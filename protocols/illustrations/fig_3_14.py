@@ -1,7 +1,8 @@
 """Fig. 3.14: frames reconstructed on a learned 2-DoF manifold (thesis l. 1520-1560)."""
 from suite import claims
-from suite.plotting.illustrations import frames
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import frames
 
 LEARNER = "kbm-llms"
 SCALE = Scale({"theta_star_deg": [60.0]})
@@ -28,7 +29,7 @@ PROTOCOL = Protocol(
                  "(arrows), world/robot/config_k/..., world/control_net/kbm-llms/... (the "
                  "generic drawer shows the first three outputs, R's first row, as points: not "
                  "positions)."),
-    data="suite.data.illustrations:frames",
+    data="protocols.illustrations.data:frames",
     learners=(LEARNER,),
     fixed={"robot": "dh2", "delta_deg": 90.0, "n_grid": 9, "splits": ("grid",)},
     scales={"full": SCALE, "quick": SCALE, "smoke": SCALE},
@@ -48,5 +49,5 @@ PROTOCOL = Protocol(
     ),
     figure=figure,
     figure_artifacts=("frames",),
-    drawers=("suite.recording.illustrations:draw_frames",),
+    drawers=("protocols.illustrations.scene:draw_frames",),
 )

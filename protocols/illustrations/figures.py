@@ -1,14 +1,17 @@
-"""Figures of the illustrations of chapters 2-4 (thesis Figs. 3.1-4.6), drawn from the arrays
-that `suite.data.illustrations` keeps (artifacts.npz) and the results table. Lengths in mm,
+"""Figures of the illustrations of chapters 3-4 (thesis Figs. 3.1-4.6), drawn from the arrays
+that `protocols.illustrations.data` keeps (artifacts.npz) and the results table. Lengths in mm,
 angles in degrees."""
 from __future__ import annotations
 
 import math
 
-import matplotlib.pyplot as plt
-import numpy as np
+import matplotlib
 
-from ..table import ok_rows
+matplotlib.use("Agg")  # figures are files, drawn without a display (as in suite.plotting)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from suite.table import ok_rows  # noqa: E402
 
 MM = 1000.0
 JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")
@@ -44,7 +47,9 @@ def _wire(ax, P, **kw):
 
 def _net(ax, C, n_dof=None, labels=False, colors=JOINT_COLORS, lw=1.0):
     """Vertices and every joint's control polygons of a KBM net (joint j at stride 3**j)."""
-    from learners.kbm.basis import joint_polygons
+    # imported here: the protocols import this module at discovery (`bodyschema list`), which
+    # would otherwise load the learners (scikit-learn, numba) to list ids
+    from learners.kbm.basis import index_table, joint_polygons
 
     C = np.asarray(C)[:, :3] * MM
     d = n_dof or int(round(math.log(len(C), 3)))
@@ -54,7 +59,6 @@ def _net(ax, C, n_dof=None, labels=False, colors=JOINT_COLORS, lw=1.0):
         ax.plot(*C[poly].T, color=colors[(k // per) % len(colors)], lw=lw)
     ax.scatter(*C.T, color="k", s=8, depthshade=False)
     if labels:
-        from learners.kbm.basis import index_table
         for i, idx in enumerate(index_table(d)):
             ax.text(*C[i], "".join(map(str, idx)), fontsize=6)
 

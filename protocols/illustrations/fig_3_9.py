@@ -1,8 +1,9 @@
 """Fig. 3.9: KBM control nets of random kinematics with 2, 3 and 5 DoF (thesis l. 1254,
 1360)."""
 from suite import claims
-from suite.plotting.illustrations import control_nets
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import control_nets
 
 LEARNER = "kbm-llms"
 SCALE = Scale({"chain_dof": [2, 3, 5]})
@@ -28,7 +29,7 @@ PROTOCOL = Protocol(
                  "nets/dof_<d>/{vertices,polygons}, nets/dof_2/manifold, nets/dof_<d>/robot/..., "
                  "world/control_net/kbm-llms/chain_dof_<d>/{vertices,polygons}, "
                  "world/test/<split>/..."),
-    data="suite.data.illustrations:control_nets",
+    data="protocols.illustrations.data:control_nets",
     learners=(LEARNER,),
     fixed={"chain_seed": 0, "chain_dofs": (2, 3, 5), "delta_deg": 45.0, "n_test": 300,
            "n_grid": 30, "splits": ("intra", "extra")},
@@ -47,5 +48,5 @@ PROTOCOL = Protocol(
     ),
     figure=figure,
     figure_artifacts=("nets_all",),
-    drawers=("suite.recording.illustrations:draw_nets",),
+    drawers=("protocols.illustrations.scene:draw_nets",),
 )

@@ -1,7 +1,8 @@
 """Fig. 4.5: the linear initialization (Alg. 8) of a 3-DoF net (thesis l. 1940-1958)."""
 from suite import claims
-from suite.plotting.illustrations import linear_init
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import linear_init
 
 LINEAR = "kbm-delta:init=linear,learning_rate=0.5"
 ZERO = "kbm-delta:init=zero,learning_rate=0.5"
@@ -30,7 +31,7 @@ PROTOCOL = Protocol(
                  "linear_init/exact/{vertices,polygons}, linear_init/first_samples, "
                  "linear_init/train, world/control_net/<learner>/... and curves/<split>/<learner>/"
                  "... (timeline `samples`)."),
-    data="suite.data.illustrations:linear_init",
+    data="protocols.illustrations.data:linear_init",
     schedule="online",
     learners=(LINEAR, ZERO),
     fixed={"robot": "dh3", "delta_deg": 30.0, "n_test": 300, "batch_size": 4,
@@ -51,5 +52,5 @@ PROTOCOL = Protocol(
     ),
     figure=figure,
     figure_artifacts=("linear_init",),
-    drawers=("suite.recording.illustrations:draw_linear_init",),
+    drawers=("protocols.illustrations.scene:draw_linear_init",),
 )

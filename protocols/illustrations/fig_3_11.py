@@ -1,8 +1,9 @@
 """Fig. 3.11: the circle in the three rational segments of the Bézier-spline form (thesis
 l. 1443-1460, Eq. 3.24-3.26)."""
 from suite import claims
-from suite.plotting.illustrations import spline_circle
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import spline_circle
 
 LEARNER = "kbm-llms:form=spline"
 SCALE = Scale({"n_train": [9]})
@@ -26,7 +27,7 @@ PROTOCOL = Protocol(
                  "(k = 0..2), circle/control_points, circle/segment_ends, circle/polygons, "
                  "world/test/circle/{truth, kbm-llms_form_spline/{pred,error}}, "
                  "world/train/..."),
-    data="suite.data.illustrations:spline_circle",
+    data="protocols.illustrations.data:spline_circle",
     learners=(LEARNER,),
     fixed={"radius_mm": 200.0, "n_train": 9, "n_test": 2001, "splits": ("circle",)},
     scales={"full": SCALE, "quick": SCALE, "smoke": SCALE},
@@ -44,5 +45,5 @@ PROTOCOL = Protocol(
     ),
     figure=figure,
     figure_artifacts=("spline",),
-    drawers=("suite.recording.illustrations:draw_spline",),
+    drawers=("protocols.illustrations.scene:draw_spline",),
 )

@@ -1,7 +1,8 @@
 """Fig. 3.15: one Coriolis component of the PUMA-560 over two joints (thesis l. 1577, 1657)."""
 from suite import claims
-from suite.plotting.illustrations import coriolis
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import coriolis
 
 LEARNER = "dbm-llms"
 SCALE = Scale({"n_train": [3700]})
@@ -26,7 +27,7 @@ PROTOCOL = Protocol(
                  "rational quadratic KBM of (θ2, θ3) fitted to the true c), coriolis_range_Nm. "
                  "Recording: coriolis/truth, coriolis/dbm, coriolis/quadratic (coloured by its "
                  "residual) in (rad, rad, N·m·s²), world/robot/config_k/..."),
-    data="suite.data.illustrations:coriolis",
+    data="protocols.illustrations.data:coriolis",
     inputs="dynamics state",
     targets="torques",
     learners=(LEARNER,),
@@ -47,5 +48,5 @@ PROTOCOL = Protocol(
     ),
     figure=figure,
     figure_artifacts=("coriolis",),
-    drawers=("suite.recording.illustrations:draw_coriolis",),
+    drawers=("protocols.illustrations.scene:draw_coriolis",),
 )

@@ -1,5 +1,5 @@
-"""Drawers of the illustrations of chapters 2-4 (Figs. 3.1-4.6), one per scene, from the arrays
-of `suite.data.illustrations` (the first recorded cell that has them). Positions in m; a
+"""Drawers of the illustrations of chapters 3-4 (Figs. 3.1-4.6), one per scene, from the arrays
+of `protocols.illustrations.data` (the first recorded cell that has them). Positions in m; a
 surface over a regular grid is a triangle mesh; geometry that does not change is static, a
 process (Fig. 4.2, 4.4) is on the `samples` timeline. Each protocol's description states its
 scene's entity tree.
@@ -11,7 +11,10 @@ import math
 import numpy as np
 import rerun as rr
 
-from . import error_colors, log_control_net, log_robot
+from learners.kbm.basis import joint_polygons
+from suite.recording import error_colors, log_control_net, log_robot
+
+from .data import random_chain
 
 GREY, GREEN, RED, BLUE, ORANGE = ([180, 180, 180], [40, 170, 60], [220, 50, 40], [40, 110, 220],
                                   [245, 150, 30])
@@ -80,8 +83,6 @@ def draw_quartic(rec, protocol, cells, artifacts, table) -> None:
 def draw_nets(rec, protocol, cells, artifacts, table) -> None:
     """nets/dof_<d>/{vertices,polygons} for every chain, nets/dof_2/manifold,
     nets/dof_<d>/robot/... (the random chain at zero)."""
-    from ..data.illustrations import random_chain
-
     cell, art = _first(cells, artifacts, "nets_all")
     if art is None:
         return
@@ -114,8 +115,6 @@ def draw_subdivision(rec, protocol, cells, artifacts, table) -> None:
 
 
 def _net_static(rec, path, C, color, radius):
-    from learners.kbm.basis import joint_polygons
-
     C = np.asarray(C, float)[:, :3]
     d = int(round(math.log(len(C), 3)))
     rec.log(f"{path}/vertices", rr.Points3D(C, radii=2.5 * radius, colors=[color]), static=True)

@@ -1,7 +1,8 @@
 """Fig. 3.10: subdivision of a 2-DoF control net and the bounding boxes (thesis l. 1394-1435)."""
 from suite import claims
-from suite.plotting.illustrations import subdivision
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import subdivision
 
 LEARNER = "kbm-llms"
 SCALE = Scale({"pieces": [2]})
@@ -26,7 +27,7 @@ PROTOCOL = Protocol(
                  "hull). Tests 'intra', 'extra' (mm). Recording: subdivision/surface, "
                  "subdivision/net/{vertices,polygons}, subdivision/sub_<k>/{vertices,polygons,"
                  "bbox,surface} (k = 0..3), world/control_net/kbm-llms/..., world/test/..."),
-    data="suite.data.illustrations:subdivision",
+    data="protocols.illustrations.data:subdivision",
     learners=(LEARNER,),
     fixed={"robot": "dh2", "n_train": 18, "n_test": 300, "n_grid": 15, "delta_deg": 45.0,
            "splits": ("intra", "extra")},
@@ -46,5 +47,5 @@ PROTOCOL = Protocol(
     ),
     figure=figure,
     figure_artifacts=("subdivision",),
-    drawers=("suite.recording.illustrations:draw_subdivision",),
+    drawers=("protocols.illustrations.scene:draw_subdivision",),
 )

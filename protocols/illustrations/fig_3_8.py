@@ -1,8 +1,9 @@
 """Fig. 3.8: the quartic curve that a linear joint path traces on the torus (thesis
 l. 1229, 1330)."""
 from suite import claims
-from suite.plotting.illustrations import quartic_curve
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import quartic_curve
 
 LEARNER = "kbm-llms"
 SCALE = Scale({"n_train": [18]})
@@ -27,7 +28,7 @@ PROTOCOL = Protocol(
                  "quartic/torus, quartic/path, quartic/curve, quartic/polygon/{edges,vertices}, "
                  "quartic/axis_path, world/control_net/kbm-llms/{vertices,polygons}, "
                  "world/test/{path,axis}/..."),
-    data="suite.data.illustrations:quartic_path",
+    data="protocols.illustrations.data:quartic_path",
     learners=(LEARNER,),
     fixed={"robot": "dh2", "delta_deg": 90.0, "n_train": 18, "n_path": 200, "path_deg": 170.0,
            "n_grid": 40, "splits": ("path", "axis")},
@@ -49,5 +50,5 @@ PROTOCOL = Protocol(
     ),
     figure=figure,
     figure_artifacts=("quartic",),
-    drawers=("suite.recording.illustrations:draw_quartic",),
+    drawers=("protocols.illustrations.scene:draw_quartic",),
 )

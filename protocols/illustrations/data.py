@@ -1,5 +1,5 @@
-"""The illustrations of the thesis's chapters 2-4 as reproducible scenes: one data function per
-figure (3.1, 3.8, 3.9, 3.10, 3.11, 3.14, 3.15, 4.2, 4.4, 4.5, 4.6).
+"""Data functions of the illustrations of chapters 3-4 as reproducible scenes: one per figure
+(3.1, 3.8, 3.9, 3.10, 3.11, 3.14, 3.15, 4.2, 4.4, 4.5, 4.6).
 
 Each scene is an ordinary cell: a learner (PSOM, KBM, δ-rule, dynamic KBM) learns noise-free
 data of a small robot, and its test rows give the error of what it learned. What the figure
@@ -10,8 +10,8 @@ checks on table columns; the arrays a figure draws come from `model_artifacts` (
 online `trace` (predictions of the surface after given numbers of samples).
 
 The geometry of the Bézier forms (quartic control polygon of a diagonal joint path, subdivision
-by the blossom, frames from partial derivatives) lives here as small functions of a control net
-in the layout of `learners.kbm` (joint j at stride 3**j, weights cos(α) per middle index).
+by the blossom, frames from partial derivatives, the residues of the isosceles triangles) is
+learner maths and lives in `learners.kbm.geometry`; what is here measures and samples.
 """
 from __future__ import annotations
 
@@ -21,14 +21,17 @@ from functools import lru_cache
 import numpy as np
 
 import robots
-from learners.kbm import basis
+from learners.kbm import KBMLeastSquares, basis
+from learners.kbm.delta import exact_control_net
+from learners.kbm.geometry import (derivative_frames, isosceles_residues, kbm_eval, quartic_eval,
+                                   quartic_polygon, sub_eval, subdivide)
 from learners.kbm.init import linear_control_net
 from learners.kbm.pose import orthonormalize, pose_targets
 from learners.kbm.symmetry import triangles
-
-from ..sampling import grid, sample_extra, sample_intra
-from . import Data, TestSet, robot
-from .kinematics import UNIT, errors_mm
+from suite.data import Data, TestSet, robot
+from suite.data.dynamics import state_box
+from suite.data.kinematics import UNIT, errors_mm
+from suite.sampling import grid, sample_extra, sample_intra
 
 QUANTITY = "position error"
 ALPHA = math.pi / 4          # the KBM's default opening angle (kbm-llms, kbm-delta)
@@ -62,11 +65,6 @@ def _exact_batch(cell, body, delta, **kw) -> Data:
 
 def _net(model) -> np.ndarray:
     return np.asarray(model.control_points_, float)
-
-
-def kbm_eval(C, Q, alpha=ALPHA, form="alpha") -> np.ndarray:
-    """b(Q) of a control net C (3**d, k): (n, k)."""
-    return basis.design_matrix(np.asarray(Q, float), alpha, form) @ C
 
 
 def _grid2(n: int, lo: float, hi: float) -> np.ndarray:
@@ -132,28 +130,6 @@ def psom_torus(cell) -> Data:
 
 
 # -- Fig. 3.8: the quartic curve of a diagonal joint path ------------------------------------
-
-def quartic_polygon(C, alpha=ALPHA):
-    """The rational quartic that a 2-DoF KBM traces along θ1 = θ2 (τ1 = τ2 = τ): products of
-    quadratic Bernstein polynomials are quartic ones, B_i B_j = C(2,i) C(2,j) / C(4,i+j) B_{i+j},
-    so its homogeneous control points are H_k = Σ_{i+j=k} that factor · γ_ij (b_ij, 1).
-    Returns points (5, k) and weights (5,)."""
-    w = math.cos(alpha)
-    binom2, binom4 = [1, 2, 1], [1, 4, 6, 4, 1]
-    H = np.zeros((5, C.shape[1] + 1))
-    for i in range(3):
-        for j in range(3):
-            g = w ** ((i == 1) + (j == 1))
-            H[i + j] += binom2[i] * binom2[j] / binom4[i + j] * g * np.r_[C[i + 3 * j], 1.0]
-    return H[:, :-1] / H[:, -1:], H[:, -1]
-
-
-def quartic_eval(P, W, s, alpha=ALPHA):
-    """Points of the rational quartic (P, W) at path parameters s (rad, θ1 = θ2 = s)."""
-    t = basis.tau(np.asarray(s, float), alpha)
-    B = np.stack([math.comb(4, k) * t**k * (1 - t) ** (4 - k) for k in range(5)], axis=1) * W
-    return (B @ P) / B.sum(axis=1, keepdims=True)
-
 
 def planarity_mm(X) -> float:
     """Largest distance (mm) of points (n, 3) from their least-squares plane."""
@@ -228,8 +204,6 @@ def exact_nets(dofs, seed: int, delta: float, n_grid: int) -> dict:
     """The exact nets of the random chains of every DoF of Fig. 3.9 (least squares on 2 * 3**d
     noise-free samples of Θ(δ), as each cell's learner does for its own chain), for a figure
     that draws them side by side; for 2 DoF also the manifold on an n_grid² grid."""
-    from learners.kbm import KBMLeastSquares
-
     out = {}
     for d in dofs:
         body = random_chain(int(d), seed)
@@ -242,44 +216,6 @@ def exact_nets(dofs, seed: int, delta: float, n_grid: int) -> dict:
 
 
 # -- Fig. 3.10: subdivision and bounding boxes -----------------------------------------------
-
-def _subdivision_matrix(u0: float, u1: float) -> np.ndarray:
-    """Blossom rows: the quadratic's control points over [u0, u1] in τ are f(u0,u0), f(u0,u1),
-    f(u1,u1) of its polar form f(u,v) = (1-u)(1-v) P0 + ((1-u) v + u (1-v)) P1 + u v P2."""
-    def row(u, v):
-        return [(1 - u) * (1 - v), (1 - u) * v + u * (1 - v), u * v]
-    return np.array([row(u0, u0), row(u0, u1), row(u1, u1)])
-
-
-def subdivide(C, bounds, alpha=ALPHA):
-    """The sub-net of a KBM net C (3**d, k) over the box bounds = [(β_l, β_u)] per joint
-    (section 3.2.1, 'Subdivision'): per joint, the blossom of the homogeneous net
-    γ_i (b_i, 1) at the new ends. Returns (S, alphas, centres): the sub-KBM is
-    s(θ) = Σ γ̃_i s_i B_i(τ_α̃_j(θ_j - c_j)) / Σ ... with α̃_j = (β_u - β_l)/2, c_j the middle
-    (cos α̃ is the middle weight a circle arc of opening α̃ needs)."""
-    C = np.asarray(C, float)
-    d = int(round(math.log(len(C), 3)))
-    w = math.cos(alpha)
-    idx = basis.index_table(d)
-    gamma = w ** (idx == 1).sum(axis=1)
-    H = np.c_[C, np.ones(len(C))] * gamma[:, None]
-    H = H.reshape((3,) * d + (-1,))          # axis d-1-j is joint j (joint 1 fastest)
-    for j, (lo, hi) in enumerate(bounds):
-        u0, u1 = basis.tau(np.array([lo, hi]), alpha)
-        H = np.moveaxis(np.tensordot(_subdivision_matrix(u0, u1), H, axes=([1], [d - 1 - j])),
-                        0, d - 1 - j)
-    H = H.reshape(len(C), -1)
-    alphas = np.array([(hi - lo) / 2 for lo, hi in bounds])
-    centres = np.array([(hi + lo) / 2 for lo, hi in bounds])
-    return H[:, :-1] / H[:, -1:], alphas, centres
-
-
-def sub_eval(S, alphas, centres, Q) -> np.ndarray:
-    """Evaluation of a sub-net with a per-joint opening angle and centre."""
-    Q = np.asarray(Q, float) - centres
-    B = np.stack([basis.joint_basis(Q[:, [j]], a)[:, 0] for j, a in enumerate(alphas)], axis=1)
-    return basis.tensor_basis(B) @ S
-
 
 def hull_excess_mm(points, vertices) -> float:
     """Largest distance (mm) by which points lie outside the convex hull of vertices (<= 0 when
@@ -383,27 +319,6 @@ def _pose_errors_mm(pred, truth):
     return errors_mm(pred[:, [3, 7, 11]], truth[:, [3, 7, 11]])
 
 
-def derivative_frames(C, Q, theta_star: float, alpha=ALPHA) -> np.ndarray:
-    """The frames of section 3.2.1 ('Reconstruction of the orientation') of a position KBM C:
-    v1 = ∂b/∂θ_d (θ), v2 = ∂b/∂θ_d at θ_d + θ*, e1 = v1/|v1|, e3 = v1 × v2 normalized,
-    e2 = e3 × e1; (n, 4, 4) with b(θ) as translation."""
-    Q = np.asarray(Q, float)
-    d = Q.shape[1]
-    Qs = Q.copy()
-    Qs[:, -1] += theta_star
-    v1 = basis.design_derivatives(Q, alpha)[d - 1] @ C
-    v2 = basis.design_derivatives(Qs, alpha)[d - 1] @ C
-    e1 = v1 / np.linalg.norm(v1, axis=1, keepdims=True)
-    e3 = np.cross(v1, v2)
-    e3 /= np.linalg.norm(e3, axis=1, keepdims=True)
-    e2 = np.cross(e3, e1)
-    T = np.zeros((len(Q), 4, 4))
-    T[:, :3, 0], T[:, :3, 1], T[:, :3, 2] = e1, e2, e3
-    T[:, :3, 3] = kbm_eval(C, Q, alpha)
-    T[:, 3, 3] = 1.0
-    return T
-
-
 def frames(cell) -> Data:
     """An exact KBM of the 12 entries of the hand's homogeneous matrix of dh2 (Θ(δ), 2 * 3**d
     samples); test: an n_grid² grid over Θ(δ), error = position error of the translation
@@ -477,10 +392,6 @@ def coriolis(cell) -> Data:
     range; quadratic_residual_pct, the largest residual of the best rational *quadratic* KBM of
     (θ2, θ3) fitted to the true surface by least squares, in % of the range (the doubled
     frequencies of Eq. 3.35 are outside its span)."""
-    from learners.kbm import KBMLeastSquares
-
-    from .dynamics import state_box
-
     data = state_box(cell)
     p = cell.p
     body = robot(p["robot"])
@@ -543,8 +454,6 @@ def one_sample(cell) -> Data:
     the grid before and after the update. Measured on the model: change_far_pct, the mean change
     of the model's prediction over the grid points farther than far_deg (max-norm) from the
     sample, in % of the change at the sample."""
-    from learners.kbm.delta import exact_control_net
-
     p = cell.p
     body = robot(p["robot"], float(p["tool_mm"]))
     start = robot(p["start_robot"])
@@ -581,8 +490,6 @@ def linear_init(cell) -> Data:
     Alg. 8 net of the first d + 1 samples alone; lin_affine_dev_mm, the largest distance of that
     net's vertices from the affine image L(ρ_i, 1) of the regular grid ρ_i ∈ {-α, 0, α}^d (zero
     by construction: what Fig. 4.5 shows). Artifacts: that net and the exact net."""
-    from learners.kbm.delta import exact_control_net
-
     p = cell.p
     body = robot(p["robot"])
     d = body.n_dof
@@ -605,17 +512,6 @@ def linear_init(cell) -> Data:
 
 
 # -- Fig. 4.6: the isosceles triangles of a 3-DoF net ----------------------------------------
-
-def isosceles_residues(C, alpha=ALPHA) -> np.ndarray:
-    """Per triangle of the net (learners.kbm.symmetry.triangles order): |r_δ| and |r_α| of
-    section 4.4 (equal legs, base angle α), (n_triangles, 2)."""
-    tri, _, _ = triangles(int(round(math.log(len(C), 3))))
-    a, b, c = C[tri[:, 0], :3], C[tri[:, 1], :3], C[tri[:, 2], :3]
-    r_delta = ((a - b) ** 2).sum(1) / ((c - b) ** 2).sum(1) - 1.0
-    x, y = (a - c) / 2, b - (a + c) / 2
-    r_alpha = (y**2).sum(1) / (x**2).sum(1) - math.tan(alpha) ** 2
-    return np.abs(np.c_[r_delta, r_alpha])
-
 
 def isosceles(cell) -> Data:
     """An exact KBM of a random 3-DoF chain ('an arbitrary kinematics with three degrees of

@@ -1,8 +1,9 @@
 """Fig. 4.6: the isosceles triangles of a 3-DoF control net (thesis l. 1962-2011, Eq. 4.11,
 4.12)."""
 from suite import claims
-from suite.plotting.illustrations import isosceles
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import isosceles
 
 LEARNER = "kbm-llms"
 SCALE = Scale({"chain_dof": [3]})
@@ -27,7 +28,7 @@ PROTOCOL = Protocol(
                  "asym_residue_min. Recording: triangles/isosceles, triangles/asymmetric, "
                  "triangles/vertices, world/control_net/kbm-llms/{vertices,polygons}, "
                  "world/test/<split>/..."),
-    data="suite.data.illustrations:isosceles",
+    data="protocols.illustrations.data:isosceles",
     learners=(LEARNER,),
     fixed={"chain_seed": 0, "delta_deg": 45.0, "n_test": 300, "splits": ("intra", "extra")},
     scales={"full": SCALE, "quick": SCALE, "smoke": SCALE},
@@ -43,5 +44,5 @@ PROTOCOL = Protocol(
     ),
     figure=figure,
     figure_artifacts=("triangles",),
-    drawers=("suite.recording.illustrations:draw_triangles",),
+    drawers=("protocols.illustrations.scene:draw_triangles",),
 )
