@@ -33,8 +33,10 @@ from ._validation import check_X
 from . import LearnerError, create
 from .kbm.pose import orthonormalize, pose_targets
 
-__all__ = ["Decomposition", "DecompositionError", "Exploration", "fit_independent",
-           "independent_exploration", "part_lengths", "rigid_error"]
+# what the studies and scripts may use; expected_failed_checks is the module hook that the
+# contract test (tests/test_contract.py) reads
+__all__ = ["Decomposition", "DecompositionError", "Exploration", "expected_failed_checks",
+           "fit_independent", "independent_exploration", "part_lengths", "rigid_error"]
 
 # Largest deviation of an observed pose from a rigid transform (max |R^T R - I|, |det R - 1|,
 # |last row - (0 0 0 1)|) that is taken for round-off: MuJoCo's site frames meet it by 1e-12.

@@ -59,7 +59,7 @@ def test_registered_and_every_output_written(runs):
 
 
 def test_lattice_decomposition_beats_the_single_network(runs):
-    from protocols.fig_6_11 import DECOMP, SINGLE
+    from protocols.decomposition.fig_6_11 import DECOMP, SINGLE
     table = _table(runs["fig-6.11"][1])
     single, decomp = _mean(table, SINGLE), _mean(table, DECOMP)
     # n_s = k^8, n_d = 2·k^4 (the reference is a lattice node of both sets)
@@ -90,7 +90,7 @@ def test_table_6_1_ratio_and_summary(runs):
 
 
 def test_triple_decomposition_of_dh12(runs):
-    from protocols.fig_6_13 import SINGLE, TRIPLE
+    from protocols.decomposition.fig_6_13 import SINGLE, TRIPLE
     folder = runs["fig-6.13"][1]
     table = _table(folder)
     assert list(_mean(table, SINGLE).index) == [2**12, 3**12]
@@ -103,7 +103,7 @@ def test_triple_decomposition_of_dh12(runs):
 
 
 def test_gmr_decomposition_counts_and_gaussians(runs):
-    from protocols.fig_6_14 import DECOMP, SINGLE
+    from protocols.decomposition.fig_6_14 import DECOMP, SINGLE
     table = _table(runs["fig-6.14"][1])
     assert list(_mean(table, DECOMP).index) == [2 * k**3 + 1 for k in (2, 3, 4, 6)]
     assert list(_mean(table, SINGLE).index) == [2**6, 3**6]
@@ -115,7 +115,7 @@ def test_gmr_decomposition_counts_and_gaussians(runs):
 
 
 def test_online_decomposition_adapts_faster(runs):
-    from protocols.fig_6_15a import BOTH, FIRST, SECOND, SINGLE
+    from protocols.decomposition.fig_6_15a import BOTH, FIRST, SECOND, SINGLE
     tool = _table(runs["fig-6.15a"][1])
     both, single = _mean(tool, BOTH), _mean(tool, SINGLE)
     assert both.index[0] == 0 and both.iloc[0] == pytest.approx(single.iloc[0], rel=0.1)
@@ -129,7 +129,7 @@ def test_online_decomposition_adapts_faster(runs):
 
 
 def test_kbm_decomposition_starts_exact_and_learns_both_deformations(runs):
-    from protocols.fig_6_17 import KBM
+    from protocols.decomposition.fig_6_17 import KBM
     table = _table(runs["fig-6.17"][1])
     for deformation, start in (("tool", 200.0), ("shift", None)):
         c = _mean(table, KBM, deformation=deformation)
@@ -172,11 +172,12 @@ def test_samples_for_interpolates_log_log():
 
 
 def test_stream_needs_a_start_for_the_decomposition():
-    cell = Cell("x", "suite.data.poses:pose_stream", "online", "decomposition:inner=psom",
+    cell = Cell("x", "protocols.decomposition.data:pose_stream", "online",
+                "decomposition:inner=psom",
                 (("robot", "dh5"), ("start_robot", "dh5"), ("delta_deg", 45.0),
                  ("split", 2), ("network", "decomposition"), ("n_total", 5), ("n_test", 5)), 0, 0)
     from learners import create
-    from suite.data.poses import pose_stream
+    from protocols.decomposition.data import pose_stream
     data = pose_stream(cell)
     assert data.Y.shape == (5, 12)
     with pytest.raises(ValueError, match="needs init='robot:dh5'"):

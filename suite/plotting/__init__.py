@@ -31,7 +31,8 @@ def _vlines(ax, vlines):
                         fontsize=8, color="0.3", xytext=(3, -3), textcoords="offset points")
 
 
-def _legend(ax):
+def legend(ax):
+    """The axes' legend; with more than 8 entries, outside the axes on the right."""
     if len(ax.get_legend_handles_labels()[0]) > 8:
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     else:
@@ -112,7 +113,7 @@ def error_vs_samples(table: pd.DataFrame, *, x="n_train", logx=True, logy=True, 
     ax.set_xlabel(X_LABELS.get(x, x))
     ax.set_ylabel(ylabel(table))
     ax.grid(True, which="both", alpha=0.25)
-    _legend(ax)
+    legend(ax)
     if title:
         ax.set_title(title, fontsize=10)
     return fig or ax.figure

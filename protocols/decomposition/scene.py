@@ -1,4 +1,5 @@
-"""Drawer of a decomposition into partial chains (thesis chapter 5, section 6.3).
+"""The decomposition study's scene: a drawer of the parts (Protocol.drawers
+"protocols.decomposition.scene:draw"), added to the generic scenes of `suite.recording`.
 
   world/decomposition/part_<j>/joints        the joints part j owns, at the reference (static)
   world/decomposition/part_<j>/chain         the links between them, one colour per part
@@ -14,7 +15,9 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-from . import cond_path, slug, varying
+from suite.recording import cond_path, slug, varying
+
+from .data import body_of, network_of
 
 PART_COLORS = [[230, 120, 40], [60, 140, 230], [120, 190, 60], [200, 80, 200]]
 
@@ -28,8 +31,6 @@ def _anchors(robot, q) -> np.ndarray:
 
 
 def draw(rec, protocol, cells, artifacts, table) -> None:
-    from ..data.poses import body_of, network_of
-
     recorded = [c for c in cells if c.index in artifacts]
     split = next((c for c in recorded if c.p.get("network", "decomposition") != "single"), None)
     if split is None:

@@ -2,7 +2,7 @@
 from suite import claims
 from suite.protocol import Claim, Protocol
 
-from protocols.fig_6_15a import (BOTH, FIRST, FIXED, SECOND, TOOL, description, figure, scales,
+from .fig_6_15a import (BOTH, FIRST, FIXED, SECOND, TOOL, description, figure, scales,
                                  variant)
 
 early = {"n_train": ("between", 1, 300)}
@@ -17,10 +17,10 @@ PROTOCOL = Protocol(
                             "Only n_1 (the proximal joints 1-2) adapts, only n_2 (joints 3-5), "
                             "or both (ν = 0.5) for reference; a single learning part absorbs the "
                             "whole residue."),
-    data="suite.data.poses:pose_stream",
+    data="protocols.decomposition.data:pose_stream",
     schedule="online",
     targets="poses",
-    validate="suite.data.poses:check_params",
+    validate="protocols.decomposition.data:check_params",
     learners=(BOTH, FIRST, SECOND),
     fixed={**FIXED, **TOOL},
     scales=scales(variant(BOTH), variant(FIRST), variant(SECOND)),
@@ -39,5 +39,5 @@ PROTOCOL = Protocol(
               claims.only(SECOND, claims.drops_by(10**9, 0.25, "intra")), scope="run"),
     ),
     figure=figure,
-    drawers=("suite.recording.decomposition:draw",),
+    drawers=("protocols.decomposition.scene:draw",),
 )

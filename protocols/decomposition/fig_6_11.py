@@ -3,18 +3,13 @@ decomposition (thesis l. 2762-2800). Fig. 6.12 and Table 6.1 read the same exper
 import matplotlib.pyplot as plt
 
 from suite import claims
-from suite.plotting.decomposition import labelled_curves
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import labelled_curves
 
 SINGLE = "psom:fit_mode=grid"
 DECOMP = "decomposition:inner=psom:fit_mode=grid"
 LABELS = {SINGLE: "single network (8-D PSOM)", DECOMP: "decomposition (two 4-D PSOMs)"}
-
-# Precision levels of Table 6.1 (mm) and the thesis's pairs (n_s, n_d) that reach them.
-THESIS_TABLE = {1100: (1, 2), 760: (16, 10), 520: (576, 32), 390: (864, 40), 270: (1296, 52),
-                140: (2916, 105), 40: (8748, 162), 30: (11664, 225), 20: (20736, 300),
-                10: (36864, 400), 4.2: (65536, 512), 1.3: (200000, 945), 0.3: (390625, 1250)}
-LEVELS = tuple(THESIS_TABLE)
 
 DESCRIPTION = (
     "dh8 (Eq. 6.1), no noise, interpolation only. PSOMs whose lattice coordinates are the joint "
@@ -34,7 +29,7 @@ DESCRIPTION = (
 
 def network_scale(single, decomp, single_k, decomp_k, reps, n_test):
     """One cell per network and k: learner `single` at each k of `single_k`, `decomp` at each of
-    `decomp_k` (the data of suite.data.poses fixes the samples: n_train follows from k).
+    `decomp_k` (the study's data functions fix the samples: n_train follows from k).
     Figs 6.11-6.14 and Table 6.1."""
     return Scale({}, repetitions=reps, fixed={"n_test": n_test},
                  variants=tuple({"learner": single, "network": "single", "nodes_per_dim": k}
@@ -57,9 +52,9 @@ FIXED = {"robot": "dh8", "delta_deg": 45.0, "split": 4, "n_test": 2000,
          "splits": ("intra",)}
 
 # what Figs 6.11, 6.12 and Table 6.1 share: one experiment, three readings of its table
-LATTICE = {"description": DESCRIPTION, "data": "suite.data.poses:lattice", "targets": "poses",
-           "validate": "suite.data.poses:check_params", "learners": (SINGLE, DECOMP),
-           "fixed": FIXED, "scales": SCALES}
+LATTICE = {"description": DESCRIPTION, "data": "protocols.decomposition.data:lattice",
+           "targets": "poses", "validate": "protocols.decomposition.data:check_params",
+           "learners": (SINGLE, DECOMP), "fixed": FIXED, "scales": SCALES}
 
 
 def figure(table, protocol, artifacts):
@@ -101,7 +96,7 @@ PROTOCOL = Protocol(
                                                below=1.0)), scope="run"),
     ),
     figure=figure,
-    drawers=("suite.recording.decomposition:draw",),
+    drawers=("protocols.decomposition.scene:draw",),
     thesis_values={"0.3 mm at": "n_s = 390,625 (5^8), n_d = 1,250 (2·5^4)",
                    "4.2 mm at": "n_s = 65,536 (4^8), n_d = 512 (2·4^4)"},
 )

@@ -1,8 +1,9 @@
 """Fig. 6.15a: a decomposition of two PSOMs adapts to a tool by the δ-rule, both networks
 learning (ratio 0.5), against one network (thesis l. 2841-2858)."""
 from suite import claims
-from suite.plotting.decomposition import online_curves
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import online_curves
 
 # The thesis gives the learn ratio (0.5) but no δ-rule rate, stream length or repetitions: the
 # PSOMs' δ-rule rate is 0.5 for every network, 3 nodes per joint (the quadratic PSOM), 3,000
@@ -62,10 +63,10 @@ PROTOCOL = Protocol(
                             "(robots.with_tool(dh5, 0.2))",
                             "Both networks of the decomposition learn with the learn ratio "
                             "ν = 0.5 against one 5-D network."),
-    data="suite.data.poses:pose_stream",
+    data="protocols.decomposition.data:pose_stream",
     schedule="online",
     targets="poses",
-    validate="suite.data.poses:check_params",
+    validate="protocols.decomposition.data:check_params",
     learners=(SINGLE, BOTH),
     fixed={**FIXED, **TOOL},
     scales=scales(variant(SINGLE), variant(BOTH)),
@@ -85,5 +86,5 @@ PROTOCOL = Protocol(
               scope="run"),
     ),
     figure=figure,
-    drawers=("suite.recording.decomposition:draw",),
+    drawers=("protocols.decomposition.scene:draw",),
 )

@@ -3,11 +3,12 @@ of Fig. 6.11, and ln(n_s)/ln(n_d/2) (thesis l. 2806-2827)."""
 import math
 
 from suite import claims
-from suite.plotting.decomposition import log_ratio_table
 from suite.protocol import Claim, Protocol
 from suite.table import curve
 
-from protocols.fig_6_11 import DECOMP, LATTICE, LEVELS, SINGLE, THESIS_TABLE
+from .fig_6_11 import DECOMP, LATTICE, SINGLE
+from .figures import log_ratio_table
+from .thesis import LEVELS, THESIS_TABLE
 
 THESIS_RATIO = {lv: math.log(ns) / math.log(nd / 2) for lv, (ns, nd) in THESIS_TABLE.items()
                 if nd > 2 and ns > 1}
@@ -68,7 +69,7 @@ PROTOCOL = Protocol(
                                                      on="median"), scope="run"),
     ),
     figure=figure,
-    drawers=("suite.recording.decomposition:draw",),
+    drawers=("protocols.decomposition.scene:draw",),
     summary=summary,
     thesis_values={f"{lv:g} mm": f"n_s = {ns:,}, n_d = {nd:,}" for lv, (ns, nd) in
                    THESIS_TABLE.items()},

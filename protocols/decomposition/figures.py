@@ -1,14 +1,15 @@
-"""Figures of the decomposition (thesis section 6.3): error against samples with the neurons per
-dimension at every point (Figs. 6.11, 6.13, 6.14), the same with the axes swapped (Fig. 6.12),
-and online learning curves with the spread of the error as bars (Figs. 6.15-6.17)."""
+"""Figures of the decomposition study (thesis section 6.3): error against samples with the
+neurons per dimension at every point (Figs. 6.11, 6.13, 6.14), the same with the axes swapped
+(Fig. 6.12), the log-ratio of Table 6.1, and online learning curves with the spread of the error
+as bars (Figs. 6.15-6.17)."""
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from . import ZERO_AT, _legend, ylabel
-from ..table import ok_rows
+from suite.plotting import ZERO_AT, legend, ylabel
+from suite.table import ok_rows
 
 
 def _means(rows: pd.DataFrame, by: str = "n_train") -> pd.DataFrame:
@@ -56,7 +57,7 @@ def labelled_curves(table: pd.DataFrame, *, label: str = "nodes_per_dim", labels
     if logy:
         ax.set_yscale("log")
     ax.grid(True, which="both", alpha=0.25)
-    _legend(ax)
+    legend(ax)
     if title:
         ax.set_title(title, fontsize=10)
     return fig or ax.figure
@@ -109,7 +110,7 @@ def online_curves(table: pd.DataFrame, *, panel: str | None = None, labels=None,
         ax.set_xlabel("samples learned (start at 0.5)" if logx else "samples learned")
         ax.set_ylabel(f"{ylabel(sel, 'mean ')}, bars: std")
         ax.grid(True, which="both", alpha=0.25)
-        _legend(ax)
+        legend(ax)
         ax.set_title(f"{title}{'' if value is None else f' — {panel} = {value}'}", fontsize=10)
     fig.tight_layout()
     return fig

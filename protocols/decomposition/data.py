@@ -38,9 +38,9 @@ from learners.decomposition import Decomposition, independent_exploration, part_
 from learners.kbm.pose import pose_targets
 from robots.dh import THESIS_CHAINS, build_dh_spec, thesis_chain
 
-from ..sampling import sample_intra
-from . import Data, TestSet
-from .kinematics import errors_mm
+from suite.data import Data, TestSet
+from suite.data.kinematics import errors_mm
+from suite.sampling import sample_intra
 
 QUANTITY, UNIT = "position error", "mm"
 NETWORKS = ("single", "decomposition")

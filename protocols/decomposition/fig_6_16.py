@@ -3,7 +3,7 @@ learning, against one network (thesis l. 2867-2869)."""
 from suite import claims
 from suite.protocol import Claim, Protocol
 
-from protocols.fig_6_15a import (BOTH, FIRST, FIXED, SECOND, SHIFT, SINGLE, after_start,
+from .fig_6_15a import (BOTH, FIRST, FIXED, SECOND, SHIFT, SINGLE, after_start,
                                  description, figure, scales, variant)
 
 PROTOCOL = Protocol(
@@ -16,10 +16,10 @@ PROTOCOL = Protocol(
                             "Both networks learn (ν = 0.5) against one 5-D network; only n_1 "
                             "and only n_2 adapting are run too, to test that the shift needs "
                             "both."),
-    data="suite.data.poses:pose_stream",
+    data="protocols.decomposition.data:pose_stream",
     schedule="online",
     targets="poses",
-    validate="suite.data.poses:check_params",
+    validate="protocols.decomposition.data:check_params",
     learners=(SINGLE, BOTH, FIRST, SECOND),
     fixed={**FIXED, **SHIFT},
     scales=scales(variant(SINGLE), variant(BOTH), variant(FIRST), variant(SECOND)),
@@ -35,5 +35,5 @@ PROTOCOL = Protocol(
                             claims.compare(BOTH, SECOND, by=(), reduce="last")), scope="run"),
     ),
     figure=figure,
-    drawers=("suite.recording.decomposition:draw",),
+    drawers=("protocols.decomposition.scene:draw",),
 )

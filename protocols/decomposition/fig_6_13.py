@@ -1,10 +1,10 @@
 """Fig. 6.13: a hyper-redundant 12-DoF chain, recursive decomposition into three 4-DoF chains vs
 one 12-D network, PSOM on a lattice (thesis l. 2829-2832)."""
 from suite import claims
-from suite.plotting.decomposition import labelled_curves
 from suite.protocol import Claim, Protocol
 
 from .fig_6_11 import network_scale
+from .figures import labelled_curves
 
 SINGLE = "psom:fit_mode=grid"
 TRIPLE = "decomposition:inner=psom:fit_mode=grid"
@@ -44,9 +44,9 @@ PROTOCOL = Protocol(
         "along the log-log line through its two measured points and the output says so. The "
         "samples the triple decomposition needs for that error are read off its curve "
         "log-log between its measured points."),
-    data="suite.data.poses:lattice",
+    data="protocols.decomposition.data:lattice",
     targets="poses",
-    validate="suite.data.poses:check_params",
+    validate="protocols.decomposition.data:check_params",
     learners=(SINGLE, TRIPLE),
     fixed={"robot": "dh12", "delta_deg": 45.0, "parts": 3, "n_test": 2000,
            "splits": ("intra",)},
@@ -84,7 +84,7 @@ PROTOCOL = Protocol(
               scope="run"),
     ),
     figure=figure,
-    drawers=("suite.recording.decomposition:draw",),
+    drawers=("protocols.decomposition.scene:draw",),
     thesis_values={"single network, 10^6 samples": "the precision the triple decomposition "
                    "reaches after 110"},
 )

@@ -1,8 +1,9 @@
 """Fig. 6.17: incremental learning of a decomposition into two KBMs on dh8, tool use and joint
 shift (thesis l. 2871-2876)."""
 from suite import claims
-from suite.plotting.decomposition import online_curves
 from suite.protocol import Claim, Protocol, Scale
+
+from .figures import online_curves
 
 # Parts start as the exact KBMs of the unmodified arm's partial kinematics (kbm-llms on the
 # independent exploration, 2·3^4 samples per part), then learn by the δ-rule at rate 1 without
@@ -38,10 +39,10 @@ PROTOCOL = Protocol(
         "one by one (Alg. 16, ν = 0.5), each KBM by the δ-rule at rate 1, no mini-batches. "
         "Mean position error on 500 test configurations of the deformed arm; bars: std over "
         "the test points; the row at 0 samples is the start."),
-    data="suite.data.poses:pose_stream",
+    data="protocols.decomposition.data:pose_stream",
     schedule="online",
     targets="poses",
-    validate="suite.data.poses:check_params",
+    validate="protocols.decomposition.data:check_params",
     learners=(KBM,),
     fixed={"robot": "dh8", "start_robot": "dh8", "delta_deg": 45.0, "split": 4,
            "network": "decomposition", "n_total": 2000, "n_checkpoints": 20, "n_test": 500,
@@ -74,5 +75,5 @@ PROTOCOL = Protocol(
                    "KBM parts keep falling (end of the stream in the tool-learned claim)."),
     ),
     figure=figure,
-    drawers=("suite.recording.decomposition:draw",),
+    drawers=("protocols.decomposition.scene:draw",),
 )

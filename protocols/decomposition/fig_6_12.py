@@ -1,10 +1,11 @@
 """Fig. 6.12: the experiment of Fig. 6.11 with the axes swapped: samples needed for a precision
 (thesis l. 2800-2812)."""
 from suite import claims
-from suite.plotting.decomposition import labelled_curves
 from suite.protocol import Claim, Protocol
 
-from protocols.fig_6_11 import DECOMP, LABELS, LATTICE, LEVELS, SINGLE
+from .fig_6_11 import DECOMP, LABELS, LATTICE, SINGLE
+from .figures import labelled_curves
+from .thesis import LEVELS
 
 
 def figure(table, protocol, artifacts):
@@ -34,5 +35,5 @@ PROTOCOL = Protocol(
               scope="run"),
     ),
     figure=figure,
-    drawers=("suite.recording.decomposition:draw",),
+    drawers=("protocols.decomposition.scene:draw",),
 )

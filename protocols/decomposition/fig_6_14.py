@@ -1,10 +1,10 @@
 """Fig. 6.14: the experiment of Fig. 6.11 with Gaussian mixture regression instead of PSOM,
 links halved to 100 mm, random samples in Θ_intra(22.5°) (thesis l. 2833-2839)."""
 from suite import claims
-from suite.plotting.decomposition import labelled_curves
 from suite.protocol import Claim, Protocol
 
 from .fig_6_11 import network_scale
+from .figures import labelled_curves
 
 SINGLE = "gmr"
 DECOMP = "decomposition:inner=gmr"
@@ -44,9 +44,9 @@ PROTOCOL = Protocol(
         "2,000 test configurations uniform in Θ_intra(22.5°); bars: std over the test points. "
         "Precision levels: 8 log-spaced levels inside both curves, n read off log-log as in "
         "Table 6.1."),
-    data="suite.data.poses:random_poses",
+    data="protocols.decomposition.data:random_poses",
     targets="poses",
-    validate="suite.data.poses:check_params",
+    validate="protocols.decomposition.data:check_params",
     learners=(SINGLE, DECOMP),
     fixed={"robot": "dh6", "link_mm": 100.0, "delta_deg": 22.5, "split": 3, "n_test": 2000,
            "samples_per_gaussian": SAMPLES_PER_GAUSSIAN, "splits": ("intra",)},
@@ -73,5 +73,5 @@ PROTOCOL = Protocol(
                    "log sample counts stays well below the PSOM's 2 over the measured range."),
     ),
     figure=figure,
-    drawers=("suite.recording.decomposition:draw",),
+    drawers=("protocols.decomposition.scene:draw",),
 )

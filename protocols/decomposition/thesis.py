@@ -1,0 +1,8 @@
+"""Numbers of the thesis that several protocols of the study read."""
+
+# Table 6.1 (l. 2806-2827): precision levels (mm) and the thesis's pairs (n_s, n_d) of samples
+# that reach them, single network and decomposition; Fig. 6.12 and Table 6.1 check their ratio.
+THESIS_TABLE = {1100: (1, 2), 760: (16, 10), 520: (576, 32), 390: (864, 40), 270: (1296, 52),
+                140: (2916, 105), 40: (8748, 162), 30: (11664, 225), 20: (20736, 300),
+                10: (36864, 400), 4.2: (65536, 512), 1.3: (200000, 945), 0.3: (390625, 1250)}
+LEVELS = tuple(THESIS_TABLE)
