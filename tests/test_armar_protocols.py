@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from suite import cli
-from suite.data import armar
+from protocols.armar import data as armar
 
 STATS = ["mean", "median", "std", "iqr", "max"]
 PROTOCOLS = ["table-7.1", "table-7.2", "table-7.3", "table-7.4", "table-7.5", "table-7.6",

@@ -1,8 +1,8 @@
 """Fig. 7.4: an excerpt of the hand's coordinates as vision, motion capture and the inbuilt FK
 report them (thesis l. 2953-2960)."""
 from suite import claims
-from suite.data.armar import FK, VISION, TableProtocol
-from suite.plotting.armar import channels_excerpt
+from .data import FK, VISION, TableProtocol
+from .figures import channels_excerpt
 from suite.protocol import Claim, Scale
 
 EXCERPT = {"trial": 2, "start_s": 60.0, "length_s": 40.0}
@@ -20,7 +20,7 @@ PROTOCOL = TableProtocol(
     description=("40 s of trial 2 (from 60 s on): x, y and z of the hand in the torso frame "
                  "from stereo vision, motion capture and the inbuilt FK; rows: each channel's "
                  "errors against motion capture over all data (as Table 7.1)."),
-    data="suite.data.armar:trials",
+    data="protocols.armar.data:trials",
     learners=(VISION, FK),
     fixed={"robot": "armar3_left_arm", "splits": ("all", "x", "y", "z"), "describe": True,
            "excerpt": EXCERPT},
@@ -38,5 +38,5 @@ PROTOCOL = TableProtocol(
     ),
     figure=figure,
     figure_artifacts=("excerpt",),
-    drawers=("suite.recording.armar:draw",),
+    drawers=("protocols.armar.scene:draw",),
 )

@@ -75,10 +75,10 @@ import numpy as np
 import robots
 from robots import armar3
 
-from ..io import atomic_path
-from ..metrics import euclidean_errors
-from ..protocol import Protocol, Scale, UsageError
-from . import Data, TestSet
+from suite.data import Data, TestSet
+from suite.io import atomic_path
+from suite.metrics import euclidean_errors
+from suite.protocol import Protocol, Scale, UsageError
 
 QUANTITY, UNIT = "position error", "mm"
 N_DOF = 7
@@ -553,7 +553,7 @@ def errors_mm(pred, truth):
 def channel_stats(rec: Recording, channel: str = "vision", idx=None) -> dict:
     """Table 7.1's statistics (mm) of a channel against the ground truth: the Euclidean error
     and each coordinate's absolute error."""
-    from ..metrics import error_stats
+    from suite.metrics import error_stats
 
     idx = slice(None) if idx is None else idx
     diff = (getattr(rec, channel)[idx] - rec.mocap[idx]) * 1000.0
@@ -905,7 +905,7 @@ def joint_validation(cell) -> Data:
     (damped least squares on all markers of the nominal model, warm-started from the previous
     frame) finds the angles. Splits "joint_<j>": |IK - recorded| in degrees; columns the
     signed median shift per joint; artifacts the time series."""
-    from ..ik import resolved_rate_ik
+    from suite.ik import resolved_rate_ik
 
     p = cell.p
     prm = {**SURROGATE, **{k: p[k] for k in SURROGATE if k in p}}
@@ -1039,8 +1039,8 @@ THESIS = {
 # ---------------------------------------------------------------------------- the chapter's learners
 
 # Fill words (learners.fill: 'measured-noise-max', 'inbuilt-fk', 'joint-range', ...) are filled per cell by `trials`.
-VISION = "suite.data.armar:Observed:channel=vision"
-FK = "suite.data.armar:Observed:channel=fk"
+VISION = "protocols.armar.data:Observed:channel=vision"
+FK = "protocols.armar.data:Observed:channel=fk"
 PLS = "kbm-pls:e_max=measured-noise-max"
 # the variant reading of Table 7.2's e_max: each coordinate's own mean |vision - truth|
 PLS_PER_COORDINATE = "kbm-pls:e_max=measured-noise-per-coordinate"
@@ -1160,7 +1160,7 @@ def sensor_markdown(table, protocol=None) -> str:
         lines.append(f"| {label} | " + " | ".join(_cell(float(r[s].mean()), th[key][s])
                                                    for s in STATS5) + " |")
     lines += ["", "These are the surrogate's calibration targets (its free parameters, "
-              "`suite.data.armar.SURROGATE`, were chosen to match them), not claims. Axes are "
+              "`protocols.armar.data.SURROGATE`, were chosen to match them), not claims. Axes are "
               "those of the model's torso frame (Simox: x to the robot's right, y forward, "
               "z up)."]
     return "\n".join(lines) + "\n"

@@ -1,9 +1,9 @@
 """Table 7.5: the δ-rule started from the inbuilt FK, learning the training data shuffled
 (thesis l. 3046-3066)."""
 from suite import claims
-from suite.data.armar import (DELTA, DELTA_REPEATS, DELTA_SHUFFLED, FK, LABELS, TableProtocol,
+from .data import (DELTA, DELTA_REPEATS, DELTA_SHUFFLED, FK, LABELS, TableProtocol,
                               matrix_scales, table_summary)
-from suite.plotting.armar import matrix_bars
+from .figures import matrix_bars
 from suite.protocol import Claim
 
 SPLITS = ("T1", "T2", "T3")
@@ -24,7 +24,7 @@ PROTOCOL = TableProtocol(
                  f"{DELTA_REPEATS} presentations of T_L^k in a new random order. The recorded "
                  "order (Table 7.4) runs beside it for the comparison; the training data's "
                  "vision error (column noise) is the reference of 'close to the vision error'."),
-    data="suite.data.armar:trials",
+    data="protocols.armar.data:trials",
     learners=(DELTA_SHUFFLED,),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS},
     scales=matrix_scales(DELTA_SHUFFLED, DELTA, fk=True),
@@ -52,5 +52,5 @@ PROTOCOL = TableProtocol(
     figure=figure,
     summary=table_summary((DELTA_SHUFFLED, "7.5", {"fk": FK, "thesis_fk": "7.4"}),
                           (DELTA, "7.4", {})),
-    drawers=("suite.recording.armar:draw",),
+    drawers=("protocols.armar.scene:draw",),
 )

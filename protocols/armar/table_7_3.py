@@ -1,8 +1,8 @@
 """Table 7.3: LWPR trained on each trial of the ARMAR-IIIb, evaluated on every trial, with its
 receptive fields and misses (thesis l. 3018-3027)."""
 from suite import claims
-from suite.data.armar import LABELS, LWPR, PLS, TableProtocol, matrix_scales, table_summary
-from suite.plotting.armar import matrix_bars
+from .data import LABELS, LWPR, PLS, TableProtocol, matrix_scales, table_summary
+from .figures import matrix_bars
 from suite.protocol import Claim
 
 SPLITS = ("T1", "T2", "T3")
@@ -31,7 +31,7 @@ PROTOCOL = TableProtocol(
                  "over the answered queries, as in the thesis. PLS-1 of Table 7.2 runs beside "
                  "it for the comparison. Column n_rfs: receptive fields per output; "
                  "miss_pct_<split>: misses in %."),
-    data="suite.data.armar:trials",
+    data="protocols.armar.data:trials",
     learners=(LWPR,),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS},
     scales=matrix_scales(LWPR, PLS),
@@ -54,5 +54,5 @@ PROTOCOL = TableProtocol(
     ),
     figure=figure,
     summary=table_summary((LWPR, "7.3", {"misses": True}), (PLS, "7.2", {})),
-    drawers=("suite.recording.armar:draw",),
+    drawers=("protocols.armar.scene:draw",),
 )

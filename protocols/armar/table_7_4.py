@@ -1,9 +1,9 @@
 """Table 7.4: the δ-rule started from the inbuilt FK, learning the recorded order (thesis
 l. 3029-3046)."""
 from suite import claims
-from suite.data.armar import (DELTA, DELTA_REPEATS, FK, LABELS, PLS, TableProtocol,
+from .data import (DELTA, DELTA_REPEATS, FK, LABELS, PLS, TableProtocol,
                               matrix_scales, table_summary)
-from suite.plotting.armar import matrix_bars
+from .figures import matrix_bars
 from suite.protocol import Claim
 
 SPLITS = ("T1", "T2", "T3")
@@ -25,7 +25,7 @@ PROTOCOL = TableProtocol(
                  f"order, the whole set presented {DELTA_REPEATS} times; evaluated as Table 7.2. "
                  "The inbuilt FK's own errors are the FK column; PLS-1 (Table 7.2) runs beside "
                  "it for the comparison."),
-    data="suite.data.armar:trials",
+    data="protocols.armar.data:trials",
     learners=(DELTA,),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS},
     scales=matrix_scales(DELTA, PLS, fk=True),
@@ -45,5 +45,5 @@ PROTOCOL = TableProtocol(
     ),
     figure=figure,
     summary=table_summary((DELTA, "7.4", {"fk": FK, "thesis_fk": "7.4"}), (PLS, "7.2", {})),
-    drawers=("suite.recording.armar:draw",),
+    drawers=("protocols.armar.scene:draw",),
 )

@@ -1,8 +1,8 @@
 """Table 7.1: the robot's sensors against the ground truth (thesis l. 2953-2970), on the
-simulated ARMAR-IIIb of `suite.data.armar` or on a recording (`--data PATH`)."""
+simulated ARMAR-IIIb of `protocols.armar` or on a recording (`--data PATH`)."""
 from suite import claims
-from suite.data.armar import FK, VISION, TableProtocol, sensor_markdown
-from suite.plotting.armar import sensor_bars
+from .data import FK, VISION, TableProtocol, sensor_markdown
+from .figures import sensor_bars
 from suite.protocol import Claim, Scale
 
 SPLITS = ("all", "x", "y", "z")
@@ -21,7 +21,7 @@ PROTOCOL = TableProtocol(
                  "capture registered onto the vision by a global rigid fit); Euclidean errors "
                  "and each coordinate's absolute error, mm. On the surrogate these are the "
                  "calibration targets of its free parameters, reported beside the thesis's."),
-    data="suite.data.armar:trials",
+    data="protocols.armar.data:trials",
     learners=(VISION, FK),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS},
     scales={"full": Scale({}), "quick": Scale({}), "smoke": Scale({}, fixed={"max_eval": 2000})},
@@ -38,5 +38,5 @@ PROTOCOL = TableProtocol(
     ),
     figure=figure,
     summary=sensor_markdown,
-    drawers=("suite.recording.armar:draw",),
+    drawers=("protocols.armar.scene:draw",),
 )

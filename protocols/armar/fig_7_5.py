@@ -1,11 +1,11 @@
 """Fig. 7.5: the left arm's encoders against joint angles reconstructed by IK from the
 motion-capture markers (thesis l. 2971-2978)."""
 from suite import claims
-from suite.data.armar import TableProtocol
-from suite.plotting.armar import joint_validation
+from .data import TableProtocol
+from .figures import joint_validation
 from suite.protocol import Claim, Scale
 
-OBSERVED_IK = "suite.data.armar:Observed:channel=ik"  # the IK angles are its test inputs
+OBSERVED_IK = "protocols.armar.data:Observed:channel=ik"  # the IK angles are its test inputs
 
 
 def figure(table, protocol, artifacts):
@@ -25,7 +25,7 @@ PROTOCOL = TableProtocol(
                  "shift_deg_<j>: the signed median shift; lateral_over_proximal: mean "
                  "|IK - recorded| of the under arm and wrist joints over that of the shoulder and "
                  "upper-arm joints."),
-    data="suite.data.armar:joint_validation",
+    data="protocols.armar.data:joint_validation",
     learners=(OBSERVED_IK,),
     fixed={"robot": "armar3_left_arm", "splits": tuple(f"joint_{j}" for j in range(1, 8)),
            "trial": 2, "start_s": 0.0, "length_s": 120.0, "every": 6},

@@ -1,8 +1,8 @@
 """Fig. 7.3: the data of the three trials: joint angles one after another, hand trajectories with
 their bounding boxes (thesis l. 2919-2925)."""
 from suite import claims
-from suite.data.armar import VISION, TableProtocol
-from suite.plotting.armar import trials_overview
+from .data import VISION, TableProtocol
+from .figures import trials_overview
 from suite.protocol import Claim, Scale
 
 
@@ -20,7 +20,7 @@ PROTOCOL = TableProtocol(
                  "torso frame with each trial's bounding box. Columns span_pct_T<k>: the trial's "
                  "angle span in % of the joint range (mean over joints); box_iou_pct_<ab>: "
                  "overlap of two trials' hand boxes (intersection over union, %)."),
-    data="suite.data.armar:trials",
+    data="protocols.armar.data:trials",
     learners=(VISION,),
     fixed={"robot": "armar3_left_arm", "splits": ("T1", "T2", "T3"), "describe": True},
     scales={"full": Scale({}), "quick": Scale({}),
@@ -38,5 +38,5 @@ PROTOCOL = TableProtocol(
     ),
     figure=figure,
     figure_artifacts=("trials",),
-    drawers=("suite.recording.armar:draw",),
+    drawers=("protocols.armar.scene:draw",),
 )

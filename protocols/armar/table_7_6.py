@@ -1,8 +1,8 @@
 """Table 7.6: LWPR initialized with data of the inbuilt FK at the configurations of all trials,
 then trained as in Table 7.3 (thesis l. 3066-3080)."""
 from suite import claims
-from suite.data.armar import FK, LABELS, LWPR, TableProtocol, matrix_scales, table_summary
-from suite.plotting.armar import matrix_bars
+from .data import FK, LABELS, LWPR, TableProtocol, matrix_scales, table_summary
+from .figures import matrix_bars
 from suite.protocol import Claim
 
 SPLITS = ("train", "T1", "T2", "T3")
@@ -26,7 +26,7 @@ PROTOCOL = TableProtocol(
                  "trials, one shuffled pass), then the vision of T_L^k in three shuffled passes; "
                  "evaluated on T_L^k itself ('train') and as Table 7.2. Errors over answered "
                  "queries; columns n_rfs, miss_pct_<split>."),
-    data="suite.data.armar:trials",
+    data="protocols.armar.data:trials",
     learners=(LWPR,),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS, "lwpr_init": "fk-all",
            "lwpr_init_every": INIT_EVERY},
@@ -56,5 +56,5 @@ PROTOCOL = TableProtocol(
     figure=figure,
     summary=table_summary((LWPR, "7.6", {"misses": True, "fk": FK,
                                          "splits": SPLITS})),
-    drawers=("suite.recording.armar:draw",),
+    drawers=("protocols.armar.scene:draw",),
 )

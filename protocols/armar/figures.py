@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Line3DCollection  # noqa: E402
 
-from ..table import ok_rows  # noqa: E402
+from suite.table import ok_rows  # noqa: E402
 
 TRIAL_COLORS = {1: "tab:blue", 2: "tab:orange", 3: "tab:green"}
 JOINTS = ("shoulder 1", "shoulder 2", "upper arm", "elbow", "under arm", "wrist 1", "wrist 2")
@@ -19,7 +19,7 @@ JOINTS = ("shoulder 1", "shoulder 2", "upper arm", "elbow", "under arm", "wrist 
 def sensor_bars(table, *, title=""):
     """Table 7.1 as bars: mean, median and max error of vision (Euclidean, x, y, z) and of the
     inbuilt FK against the ground truth."""
-    from ..data.armar import FK, THESIS, VISION
+    from .data import FK, THESIS, VISION
 
     ok = ok_rows(table)
     items = [(VISION, "all", "vision", "vision"), (VISION, "x", "vision x", "x"),
@@ -51,7 +51,7 @@ def matrix_bars(table, learners, *, labels=None, thesis=None, fk=None, stat="mea
     thesis's value of the same cell as a black tick (`thesis`: learner -> THESIS table key), the
     inbuilt FK's error as a dashed line (`fk`: its learner spec). Fig. 7.1 is this over every
     table's learner."""
-    from ..data.armar import THESIS
+    from .data import THESIS
 
     ok = ok_rows(table)
     labels = labels or {}

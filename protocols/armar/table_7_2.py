@@ -1,9 +1,9 @@
 """Table 7.2: PLS-1 trained on each trial of the ARMAR-IIIb, evaluated on every trial (thesis
 l. 2980-3018)."""
 from suite import claims
-from suite.data.armar import (FK, LABELS, PLS, PLS_PER_COORDINATE, TableProtocol, matrix_scales,
+from .data import (FK, LABELS, PLS, PLS_PER_COORDINATE, TableProtocol, matrix_scales,
                               table_summary)
-from suite.plotting.armar import matrix_bars
+from .figures import matrix_bars
 from suite.protocol import Claim
 
 SPLITS = ("T1", "T2", "T3")
@@ -83,12 +83,12 @@ PROTOCOL = TableProtocol(
                  "coordinates' means for every output (primary), and, as the variant reading, "
                  "each coordinate's own mean for its output. The inbuilt FK's errors as a "
                  "reference column."),
-    data="suite.data.armar:trials",
+    data="protocols.armar.data:trials",
     learners=(PLS, PLS_PER_COORDINATE),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS},
     scales=matrix_scales(PLS, PLS_PER_COORDINATE, fk=True),
     claims=(*_claims(PLS, "primary", ""), *_claims(PLS_PER_COORDINATE, VARIANT, NOTE)),
     figure=figure,
     summary=table_summary((PLS, "7.2", {"fk": FK}), (PLS_PER_COORDINATE, "7.2", {"fk": FK})),
-    drawers=("suite.recording.armar:draw",),
+    drawers=("protocols.armar.scene:draw",),
 )

@@ -20,8 +20,9 @@ import rerun as rr
 
 from robots import armar3
 
-from ..data import armar
-from . import slug
+from suite.recording import slug
+
+from . import data as armar
 
 MAX_FRAMES = 1500
 TRAIL = 40

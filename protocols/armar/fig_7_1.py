@@ -1,9 +1,9 @@
 """Fig. 7.1: the mean errors of every experiment of chapter 7 in one diagram (thesis l. 2893):
 each table's learner trained on each trial, evaluated on every trial, beside the thesis's."""
 from suite import claims
-from suite.data.armar import (DELTA, DELTA_SHUFFLED, FK, LABELS, LWPR, PLS, TableProtocol,
+from .data import (DELTA, DELTA_SHUFFLED, FK, LABELS, LWPR, PLS, TableProtocol,
                               matrix_variants)
-from suite.plotting.armar import matrix_bars
+from .figures import matrix_bars
 from suite.protocol import Claim, Scale
 
 LWPR_INIT = "LWPR from the inbuilt FK"  # the label of LWPR's rows with lwpr_init (Table 7.6)
@@ -35,7 +35,7 @@ PROTOCOL = TableProtocol(
                  "in recorded and in shuffled order, LWPR from the inbuilt FK) trained on each "
                  "trial and evaluated on every trial, as in those tables, and the inbuilt FK; "
                  "the figure shows the mean errors beside the thesis's."),
-    data="suite.data.armar:trials",
+    data="protocols.armar.data:trials",
     learners=(PLS,),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS, "lwpr_init_every": INIT_EVERY},
     scales={
@@ -63,5 +63,5 @@ PROTOCOL = TableProtocol(
                               for mine in (PLS, DELTA_SHUFFLED))), scope="run"),
     ),
     figure=figure,
-    drawers=("suite.recording.armar:draw",),
+    drawers=("protocols.armar.scene:draw",),
 )
