@@ -25,7 +25,14 @@ COMPARED = (*STATS, "noise")
 # learner specs renamed by the redesign: cmp-fk-6dof named LWPR by its class path
 LEARNER_RENAMES = {"learners.lwpr:LWPR": "lwpr",
                    # chapter 7 (issue 20): the fill word of the largest coordinate's noise
-                   "kbm-pls:e_max=measured-noise": "kbm-pls:e_max=measured-noise-max"}
+                   "kbm-pls:e_max=measured-noise": "kbm-pls:e_max=measured-noise-max",
+                   # chapter 7 moved into its study folder (issue 20): the recorded channels
+                   "suite.data.armar:Observed:channel=vision":
+                       "protocols.armar.adapters:Observed:channel=vision",
+                   "suite.data.armar:Observed:channel=fk":
+                       "protocols.armar.adapters:Observed:channel=fk",
+                   "suite.data.armar:Observed:channel=ik":
+                       "protocols.armar.adapters:Observed:channel=ik"}
 KEYS = ("learner", "split", "repetition", "n_train", "noise_deg", "noise_pct", "delta_deg",
         "batch_size", "robot", "time_s")
 

@@ -1,13 +1,15 @@
 """Chapter 7 on the simulated ARMAR-IIIb: the surrogate's calibration, the recording format
 (round trip and bad files) and smoke runs of every protocol through the command line."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
+import robots
+from protocols.armar import data, recording, sensors, simulation, thesis
 from suite import cli
-from protocols.armar import data as armar
 
 STATS = ["mean", "median", "std", "iqr", "max"]
 PROTOCOLS = ["table-7.1", "table-7.2", "table-7.3", "table-7.4", "table-7.5", "table-7.6",
@@ -16,7 +18,7 @@ PROTOCOLS = ["table-7.1", "table-7.2", "table-7.3", "table-7.4", "table-7.5", "t
 
 @pytest.fixture(scope="module")
 def rec():
-    return armar.simulated(0)
+    return simulation.simulated(0)
 
 
 def _run(pid, out, *extra):
@@ -27,12 +29,12 @@ def test_trials_have_the_thesis_sizes_and_are_deterministic(rec):
     assert [len(rec.of(k)) for k in (1, 2, 3)] == [9907, 31684, 22353]
     assert [len(rec.learn(k)) for k in (1, 2, 3)] == [5000] * 3
     assert [len(rec.evaluate(k)) for k in (1, 2, 3)] == [4907, 26684, 17353]
-    lim = armar.robots.load("armar3_left_arm").joint_ranges
+    lim = robots.load("armar3_left_arm").joint_ranges
     assert (rec.Q >= lim[:, 0] - 1e-12).all() and (rec.Q <= lim[:, 1] + 1e-12).all()
     for k in (1, 2, 3):
         assert (np.diff(rec.time[rec.of(k)]) > 0).all()
     # the cache holds exactly what the simulation gives
-    again = armar.simulate(0)
+    again = simulation.simulate(0)
     assert np.array_equal(again.vision, rec.vision) and np.array_equal(again.mocap, rec.mocap)
 
 
@@ -40,8 +42,8 @@ def test_calibration_is_close_to_table_7_1(rec):
     """Measured (seed 0): vision 15.1 / 12.8 / 9.6 / 10.7 / 198 mm (mean, median, std, iqr,
     max; thesis 14.7 / 12.1 / 9.8 / 10.3 / 163.5), x 10.5, y 5.0, z 7.0 (9.9, 5.8, 6.1); FK
     189.2 / 188.9 / 32.8 / 47.4 / 285 mm (190.7 / 191.1 / 32.7 / 51.4 / 270.4)."""
-    c = armar.calibration(rec)
-    th = armar.THESIS["7.1"]
+    c = simulation.calibration(rec)
+    th = thesis.THESIS["7.1"]
     for stat, tol in (("mean", 0.05), ("median", 0.08), ("std", 0.12), ("iqr", 0.05),
                       ("max", 0.25)):
         assert c["vision"]["all"][stat] == pytest.approx(th["vision"][stat], rel=tol), stat
@@ -60,7 +62,7 @@ def test_registration_recovers_a_rigid_transform():
     from scipy.spatial.transform import Rotation
     R = Rotation.from_rotvec([0.3, -0.2, 1.1]).as_matrix()
     t = np.array([1.0, -2.0, 0.5])
-    R_fit, t_fit = armar.register(P, P @ R.T + t)
+    R_fit, t_fit = sensors.register(P, P @ R.T + t)
     assert np.abs(R_fit - R).max() < 1e-12 and np.abs(t_fit - t).max() < 1e-12
 
 
@@ -79,8 +81,8 @@ def test_smoke_run_through_the_cli(pid, tmp_path):
 
 
 def test_a_recording_file_gives_the_same_tables(rec, tmp_path):
-    path = armar.write_recording(rec, tmp_path / "armar.csv")
-    back = armar.load_recording(path)
+    path = recording.write_recording(rec, tmp_path / "armar.csv")
+    back = recording.load_recording(path)
     for name in ("trial", "time", "Q", "vision", "mocap", "fk"):
         assert np.array_equal(getattr(back, name), getattr(rec, name)), name
     for pid in ("table-7.1", "table-7.2"):
@@ -115,8 +117,8 @@ def test_bad_files_are_refused_with_their_problems_and_nothing_written(tmp_path,
     assert _run("table-7.2", out, "--data", str(path)) == 2
     assert message in capsys.readouterr().err
     assert not out.exists()
-    with pytest.raises(armar.RecordingError, match=message.split(":")[0]):
-        armar.load_recording(path)
+    with pytest.raises(recording.RecordingError, match=message.split(":")[0]):
+        recording.load_recording(path)
 
 
 def test_a_file_with_too_short_trials_is_refused(tmp_path, capsys):
@@ -135,10 +137,37 @@ def test_measured_noise_fills_pooled_and_per_coordinate_e_max(rec):
     learn = rec.learn(1)
     means = np.abs(rec.vision[learn] - rec.mocap[learn]).mean(axis=0)
     assert len(set(np.round(means, 6))) == 3  # the readings differ on this recording
-    values = armar._fills(rec, learn, means)
+    values = data._fills(rec, learn, means)
     pooled = fill(KBMPartialLeastSquares(e_max="measured-noise-max"), values)
     per = fill(KBMPartialLeastSquares(e_max="measured-noise-per-coordinate"), values)
     assert pooled.e_max == means.max()
     np.testing.assert_array_equal(per.e_max, means)
     fit = per.fit(rec.Q[learn][:400], rec.vision[learn][:400])
     assert len(fit.n_projections_) == 3
+
+
+@pytest.mark.parametrize("module, followed", [
+    ("sensors", True), ("recording", True), ("simulation", True), ("adapters", True),
+    ("data", True), ("figures", False), ("scene", False)])
+def test_a_cells_key_follows_the_study_code_it_runs(module, followed, monkeypatch):
+    # the cache keys a cell on the source its data function and learner import, followed into
+    # the study's folder; figures and scenes are redrawn on every run and stay out of the key
+    import protocols
+    from suite import cache
+
+    cells = [*protocols.get("table-7.2").cells("smoke")[::6],  # PLS-1 and the inbuilt FK
+             *protocols.get("fig-7.5").cells("smoke")]
+    assert {c.learner for c in cells} >= {thesis.PLS, thesis.FK}
+    before = [cache.cell_key(c) for c in cells]
+    edited = cache.REPO / "protocols" / "armar" / f"{module}.py"
+    assert edited.is_file()
+    read = Path.read_bytes
+    monkeypatch.setattr(Path, "read_bytes",
+                        lambda self: read(self) + (b"\n# edited\n" if self == edited else b""))
+    cache.code_fingerprint.cache_clear()
+    try:
+        after = [cache.cell_key(c) for c in cells]
+    finally:
+        monkeypatch.undo()
+        cache.code_fingerprint.cache_clear()
+    assert [a != b for a, b in zip(after, before)] == [followed] * len(cells)

@@ -1,10 +1,11 @@
 """Fig. 7.1: the mean errors of every experiment of chapter 7 in one diagram (thesis l. 2893):
 each table's learner trained on each trial, evaluated on every trial, beside the thesis's."""
 from suite import claims
-from .data import (DELTA, DELTA_SHUFFLED, FK, LABELS, LWPR, PLS, TableProtocol,
-                              matrix_variants)
-from .figures import matrix_bars
 from suite.protocol import Claim, Scale
+
+from .figures import matrix_bars
+from .tables import TableProtocol, matrix_variants
+from .thesis import DELTA, DELTA_SHUFFLED, FK, LABELS, LWPR, PLS
 
 LWPR_INIT = "LWPR from the inbuilt FK"  # the label of LWPR's rows with lwpr_init (Table 7.6)
 INIT_EVERY = 2

@@ -1,9 +1,11 @@
 """Fig. 7.3: the data of the three trials: joint angles one after another, hand trajectories with
 their bounding boxes (thesis l. 2919-2925)."""
 from suite import claims
-from .data import VISION, TableProtocol
-from .figures import trials_overview
 from suite.protocol import Claim, Scale
+
+from .figures import trials_overview
+from .tables import TableProtocol
+from .thesis import VISION
 
 
 def figure(table, protocol, artifacts):

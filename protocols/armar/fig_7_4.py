@@ -1,9 +1,11 @@
 """Fig. 7.4: an excerpt of the hand's coordinates as vision, motion capture and the inbuilt FK
 report them (thesis l. 2953-2960)."""
 from suite import claims
-from .data import FK, VISION, TableProtocol
-from .figures import channels_excerpt
 from suite.protocol import Claim, Scale
+
+from .figures import channels_excerpt
+from .tables import TableProtocol
+from .thesis import FK, VISION
 
 EXCERPT = {"trial": 2, "start_s": 60.0, "length_s": 40.0}
 

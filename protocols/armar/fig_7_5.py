@@ -1,11 +1,12 @@
 """Fig. 7.5: the left arm's encoders against joint angles reconstructed by IK from the
 motion-capture markers (thesis l. 2971-2978)."""
 from suite import claims
-from .data import TableProtocol
-from .figures import joint_validation
 from suite.protocol import Claim, Scale
 
-OBSERVED_IK = "protocols.armar.data:Observed:channel=ik"  # the IK angles are its test inputs
+from .figures import joint_validation
+from .tables import TableProtocol
+
+OBSERVED_IK = "protocols.armar.adapters:Observed:channel=ik"  # the IK angles are its test inputs
 
 
 def figure(table, protocol, artifacts):

@@ -12,6 +12,8 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection  # noqa: E402
 
 from suite.table import ok_rows  # noqa: E402
 
+from .thesis import FK, THESIS, VISION  # noqa: E402
+
 TRIAL_COLORS = {1: "tab:blue", 2: "tab:orange", 3: "tab:green"}
 JOINTS = ("shoulder 1", "shoulder 2", "upper arm", "elbow", "under arm", "wrist 1", "wrist 2")
 
@@ -19,8 +21,6 @@ JOINTS = ("shoulder 1", "shoulder 2", "upper arm", "elbow", "under arm", "wrist 
 def sensor_bars(table, *, title=""):
     """Table 7.1 as bars: mean, median and max error of vision (Euclidean, x, y, z) and of the
     inbuilt FK against the ground truth."""
-    from .data import FK, THESIS, VISION
-
     ok = ok_rows(table)
     items = [(VISION, "all", "vision", "vision"), (VISION, "x", "vision x", "x"),
              (VISION, "y", "vision y", "y"), (VISION, "z", "vision z", "z"),
@@ -51,8 +51,6 @@ def matrix_bars(table, learners, *, labels=None, thesis=None, fk=None, stat="mea
     thesis's value of the same cell as a black tick (`thesis`: learner -> THESIS table key), the
     inbuilt FK's error as a dashed line (`fk`: its learner spec). Fig. 7.1 is this over every
     table's learner."""
-    from .data import THESIS
-
     ok = ok_rows(table)
     labels = labels or {}
     thesis = thesis or {}

@@ -19,17 +19,19 @@ import numpy as np
 import rerun as rr
 
 from robots import armar3
-
 from suite.recording import slug
 
-from . import data as armar
+from .data import split_index, thin
+from .recording import N_LEARN, Recording
+from .sensors import FOCAL_PX, IMAGE_H, IMAGE_W, SURROGATE, real_arm
+from .simulation import recording_of
 
 MAX_FRAMES = 1500
 TRAIL = 40
 COLORS = {"vision": [60, 130, 230], "mocap": [230, 230, 230], "fk": [230, 90, 40]}
 
 
-def global_time(rec: armar.Recording) -> np.ndarray:
+def global_time(rec: Recording) -> np.ndarray:
     """Time on one axis: each trial starts a second after the previous one ended."""
     out = np.empty(len(rec.time))
     start = 0.0
@@ -59,19 +61,19 @@ def draw(rec, protocol, cells, artifacts, table) -> None:
     if not cells:
         return
     p, seed = cells[0].p, cells[0].seed
-    data = armar.recording_of(p, seed)
+    data = recording_of(p, seed)
     t = global_time(data)
-    frames = armar._thin(np.arange(len(t)), MAX_FRAMES)
-    prm = {**armar.SURROGATE, **{k: p[k] for k in armar.SURROGATE if k in p}}
-    real = armar.real_arm(tuple(prm["offsets_deg"]), tuple(prm["marker_shift_m"]))
+    frames = thin(np.arange(len(t)), MAX_FRAMES)
+    prm = {**SURROGATE, **{k: p[k] for k in SURROGATE if k in p}}
+    real = real_arm(tuple(prm["offsets_deg"]), tuple(prm["marker_shift_m"]))
     for k in data.trials:
         P = data.mocap[data.of(k)]
         lo, hi = P.min(axis=0), P.max(axis=0)
         rec.log(f"world/trial_{k}/box", rr.Boxes3D(centers=[(lo + hi) / 2], half_sizes=[(hi - lo) / 2],
                                                    colors=[[120, 120, 120]]), static=True)
     for cam in armar3.CAMERAS:
-        rec.log(f"world/head/{cam}", rr.Pinhole(focal_length=armar.FOCAL_PX,
-                                                 width=armar.IMAGE_W, height=armar.IMAGE_H,
+        rec.log(f"world/head/{cam}", rr.Pinhole(focal_length=FOCAL_PX,
+                                                 width=IMAGE_W, height=IMAGE_H,
                                                  camera_xyz=rr.ViewCoordinates.RUB,
                                                  image_plane_distance=0.08), static=True)
     Qf = data.Q[frames]
@@ -102,8 +104,8 @@ def draw(rec, protocol, cells, artifacts, table) -> None:
             a = art.get(split)
             if not a or "err" not in a or len(a["err"]) != len(a["X"]):
                 continue
-            idx = armar.split_index(data, split, k, int(cell.p.get("n_learn", armar.N_LEARN)),
-                                    cell.p.get("max_eval"))
+            idx = split_index(data, split, k, int(cell.p.get("n_learn", N_LEARN)),
+                              cell.p.get("max_eval"))
             rec.send_columns(f"errors/{slug(cell.learner)}/train_T{k}/{split}",
                              indexes=[rr.TimeColumn("time", duration=t[idx])],
                              columns=rr.Scalars.columns(scalars=np.asarray(a["err"], float)))

@@ -1,9 +1,11 @@
 """Table 7.1: the robot's sensors against the ground truth (thesis l. 2953-2970), on the
 simulated ARMAR-IIIb of `protocols.armar` or on a recording (`--data PATH`)."""
 from suite import claims
-from .data import FK, VISION, TableProtocol, sensor_markdown
-from .figures import sensor_bars
 from suite.protocol import Claim, Scale
+
+from .figures import sensor_bars
+from .tables import TableProtocol, sensor_markdown
+from .thesis import FK, VISION
 
 SPLITS = ("all", "x", "y", "z")
 

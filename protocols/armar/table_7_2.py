@@ -1,10 +1,11 @@
 """Table 7.2: PLS-1 trained on each trial of the ARMAR-IIIb, evaluated on every trial (thesis
 l. 2980-3018)."""
 from suite import claims
-from .data import (FK, LABELS, PLS, PLS_PER_COORDINATE, TableProtocol, matrix_scales,
-                              table_summary)
-from .figures import matrix_bars
 from suite.protocol import Claim
+
+from .figures import matrix_bars
+from .tables import TableProtocol, matrix_scales, table_summary
+from .thesis import FK, LABELS, PLS, PLS_PER_COORDINATE
 
 SPLITS = ("T1", "T2", "T3")
 VARIANT = "variant: e_max per coordinate"

@@ -1,9 +1,11 @@
 """Table 7.3: LWPR trained on each trial of the ARMAR-IIIb, evaluated on every trial, with its
 receptive fields and misses (thesis l. 3018-3027)."""
 from suite import claims
-from .data import LABELS, LWPR, PLS, TableProtocol, matrix_scales, table_summary
-from .figures import matrix_bars
 from suite.protocol import Claim
+
+from .figures import matrix_bars
+from .tables import TableProtocol, matrix_scales, table_summary
+from .thesis import LABELS, LWPR, PLS
 
 SPLITS = ("T1", "T2", "T3")
 

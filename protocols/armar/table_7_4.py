@@ -1,10 +1,11 @@
 """Table 7.4: the δ-rule started from the inbuilt FK, learning the recorded order (thesis
 l. 3029-3046)."""
 from suite import claims
-from .data import (DELTA, DELTA_REPEATS, FK, LABELS, PLS, TableProtocol,
-                              matrix_scales, table_summary)
-from .figures import matrix_bars
 from suite.protocol import Claim
+
+from .figures import matrix_bars
+from .tables import TableProtocol, matrix_scales, table_summary
+from .thesis import DELTA, DELTA_REPEATS, FK, LABELS, PLS
 
 SPLITS = ("T1", "T2", "T3")
 

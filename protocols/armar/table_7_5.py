@@ -1,10 +1,11 @@
 """Table 7.5: the δ-rule started from the inbuilt FK, learning the training data shuffled
 (thesis l. 3046-3066)."""
 from suite import claims
-from .data import (DELTA, DELTA_REPEATS, DELTA_SHUFFLED, FK, LABELS, TableProtocol,
-                              matrix_scales, table_summary)
-from .figures import matrix_bars
 from suite.protocol import Claim
+
+from .figures import matrix_bars
+from .tables import TableProtocol, matrix_scales, table_summary
+from .thesis import DELTA, DELTA_REPEATS, DELTA_SHUFFLED, FK, LABELS
 
 SPLITS = ("T1", "T2", "T3")
 

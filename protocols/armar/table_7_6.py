@@ -1,9 +1,11 @@
 """Table 7.6: LWPR initialized with data of the inbuilt FK at the configurations of all trials,
 then trained as in Table 7.3 (thesis l. 3066-3080)."""
 from suite import claims
-from .data import FK, LABELS, LWPR, TableProtocol, matrix_scales, table_summary
-from .figures import matrix_bars
 from suite.protocol import Claim
+
+from .figures import matrix_bars
+from .tables import TableProtocol, matrix_scales, table_summary
+from .thesis import FK, LABELS, LWPR
 
 SPLITS = ("train", "T1", "T2", "T3")
 EVAL = ("T1", "T2", "T3")

@@ -1,0 +1,149 @@
+"""The train-set x test-set tables of chapter 7: the protocol class of the chapter
+(`TableProtocol`, which checks a `--data` file before any cell runs), the scales of a table
+(`matrix_variants`, `matrix_scales`) and the Markdown summaries beside the thesis's numbers
+(`matrix_markdown`, `sensor_markdown`, `table_summary`).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from suite.protocol import Protocol, Scale
+
+from .recording import N_LEARN, check_recording
+from .thesis import FK, LABELS, STATS5, THESIS, TRIAL_SPLITS, VISION
+
+
+class TableProtocol(Protocol):
+    """A protocol of chapter 7: before any cell runs, a `data_path` (``--data``) is read and
+    checked, so a bad file stops the run with its problems listed and nothing written. Cells of
+    learners whose predictions can be missing (LWPR) are not recorded as point scenes (their
+    NaN rows have no place in the generic scene); the chapter's drawer shows the trials."""
+
+    def cells(self, scale: str = "full", seed: int = 0, learners=None, overrides=None):
+        out = super().cells(scale, seed, learners, overrides)
+        paths = {c.p.get("data_path") for c in out} - {None}
+        for path in paths:
+            check_recording(path, int(self.params_at(scale).get("n_learn", N_LEARN)))
+        return [dataclasses.replace(c, record=False) if c.learner.startswith("lwpr") else c
+                for c in out]
+
+
+def matrix_variants(*learners, fk: bool = False, **params) -> tuple[dict, ...]:
+    """Scale variants of a train-set x test-set table: every learner trained on each trial (with
+    `params`), and the inbuilt FK itself once (fk=True), evaluated on every trial."""
+    out = tuple({"learner": spec, "train_trial": k, **params} for spec in learners
+                for k in (1, 2, 3))
+    return out + (({"learner": FK, "splits": TRIAL_SPLITS},) if fk else ())
+
+
+def matrix_scales(*learners, fk: bool = False, quick=None, smoke=None) -> dict:
+    """The scales of a train-set x test-set table over `learners` (see `matrix_variants`):
+    full, quick (at most 5,000 test samples per split) and smoke (400 training samples, 500 test
+    samples per split); `quick` and `smoke` add fixed parameters of a protocol's own."""
+    variants = matrix_variants(*learners, fk=fk)
+    return {"full": Scale({}, variants=variants),
+            "quick": Scale({}, variants=variants, fixed={"max_eval": 5000, **(quick or {})}),
+            "smoke": Scale({}, variants=variants,
+                           fixed={"n_learn": 400, "max_eval": 500, **(smoke or {})})}
+
+
+# ---------------------------------------------------------------------------- summaries
+
+def _num(v, digits=1) -> str:
+    return "–" if v is None or not np.isfinite(v) else f"{v:.{digits}f}"
+
+
+def _cell(measured, thesis, digits=1) -> str:
+    m = _num(measured, digits)
+    return m if thesis is None else f"{m} ({_num(thesis, digits)})"
+
+
+def _ok(table, learner):
+    sel = table[(table["learner"] == learner) & (table["status"] == "ok")]
+    return sel
+
+
+def matrix_markdown(table, learner: str, thesis: dict | None = None, *, fk: str | None = None,
+                    thesis_fk: dict | None = None, splits=TRIAL_SPLITS, stats=STATS5,
+                    misses: bool = False, title: str = "") -> str:
+    """A train-set x test-set matrix of `learner` in the thesis's layout: rows test set x
+    statistic, columns the training trial (and the FK column), "measured (thesis)"; * marks a
+    model evaluated on its own trial's evaluation part. With `misses`, the LWPR rows: receptive
+    fields and the share of queries no receptive field answers."""
+    rows = _ok(table, learner)
+    if rows.empty:
+        return f"_no successful cells of {learner}_\n"
+    fkrows = _ok(table, fk) if fk else None
+    head = "| test set | statistic | " + " | ".join(f"trained on T_L^{k}" for k in (1, 2, 3))
+    head += " | FK |" if fk else " |"
+    lines = [f"### {title or LABELS.get(learner, learner)}", "",
+             f"`{learner}`; mm; measured (thesis); * = evaluated on T_E^k only.", "", head,
+             "|---|---|" + "---:|" * (3 + bool(fk))]
+
+    def value(split, k, stat):
+        r = rows[(rows["split"] == split) & (rows["train_trial"] == k)]
+        return float(r[stat].mean()) if len(r) and stat in r else None
+
+    if misses:
+        t = (thesis or {}).get("rfs", [None] * 3)
+        cells = [_cell(value(splits[0], k, "n_rfs"), t[k - 1], 0) for k in (1, 2, 3)]
+        lines.append("| | # RFs (per output) | " + " | ".join(cells) + (" | |" if fk else " |"))
+    for split in splits:
+        names = (["misses"] if misses else []) + list(stats)
+        for stat in names:
+            col = f"miss_pct_{split}" if stat == "misses" else stat
+            cells = []
+            for k in (1, 2, 3):
+                th = (thesis or {}).get(split, {}).get(stat)
+                own = split == f"T{k}"
+                text = _cell(value(split, k, col), th[k - 1] if th else None,
+                             2 if stat == "misses" else 1)
+                cells.append(text + ("%" if stat == "misses" else "") + (" *" if own else ""))
+            line = f"| {split} | {stat} | " + " | ".join(cells)
+            if fk:
+                r = fkrows[fkrows["split"] == split] if fkrows is not None else []
+                th = (thesis_fk or {}).get(split, {}).get(stat)
+                line += " | " + (_cell(float(r[stat].mean()), th) if len(r) and stat != "misses"
+                                 else "")
+            lines.append(line + " |")
+    return "\n".join(lines) + "\n"
+
+
+def sensor_markdown(table, protocol=None) -> str:
+    """Table 7.1 measured beside the thesis: vision (Euclidean and per coordinate) and the
+    inbuilt FK against the ground truth, mm."""
+    th = THESIS["7.1"]
+    lines = ["## Table 7.1: measured (thesis), mm", "",
+             "| data source | " + " | ".join(STATS5) + " |", "|---|" + "---:|" * 5]
+    for learner, split, label, key in ((VISION, "all", "Vision", "vision"),
+                                       (VISION, "x", "x-coordinate", "x"),
+                                       (VISION, "y", "y-coordinate", "y"),
+                                       (VISION, "z", "z-coordinate", "z"),
+                                       (FK, "all", "Kinematic model", "fk")):
+        r = _ok(table, learner)
+        r = r[r["split"] == split]
+        if r.empty:
+            continue
+        lines.append(f"| {label} | " + " | ".join(_cell(float(r[s].mean()), th[key][s])
+                                                   for s in STATS5) + " |")
+    lines += ["", "These are the surrogate's calibration targets (its free parameters, "
+              "`protocols.armar.sensors.SURROGATE`, were chosen to match them), not claims. "
+              "Axes are those of the model's torso frame (Simox: x to the robot's right, "
+              "y forward, z up)."]
+    return "\n".join(lines) + "\n"
+
+
+def table_summary(*parts) -> callable:
+    """A Protocol.summary: the matrices `parts` = (learner, thesis key or None, options)."""
+    def summary(table, protocol) -> str:
+        out = [f"## {protocol.thesis_ref.split(',')[0]}: train set x test set", ""]
+        for learner, key, opts in parts:
+            th = THESIS.get(key) if key else None
+            opts = dict(opts)
+            if "thesis_fk" in opts and isinstance(opts["thesis_fk"], str):
+                opts["thesis_fk"] = THESIS[opts["thesis_fk"]]["fk"]
+            out.append(matrix_markdown(table, learner, th, **opts))
+        return "\n".join(out)
+    return summary
