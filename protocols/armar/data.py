@@ -83,13 +83,13 @@ def trials(cell) -> Data:
     parameters given as fill words (`learners.fill`): 'measured-noise-max' becomes the largest
     of the three per-coordinate means |vision - truth| of the training data (PLS-1's e_max, m),
     'measured-noise' their mean, 'measured-noise-per-coordinate' the three means, one per
-    output, 'inbuilt-fk' the control net of `fk_control_net` (δ-rule init), 'joint-range' the
-    range of each joint's limits (LWPR's norm_in: "the expected variation" of the inputs, as
-    the library's documentation advises).
+    output, 'inbuilt-fk' the control net of `adapters.fk_control_net` (δ-rule init),
+    'joint-range' the range of each joint's limits (LWPR's norm_in: "the expected variation" of
+    the inputs, as the library's documentation advises).
 
-    A recorded channel (learner `Observed`): its values as test inputs, the ground truth as
-    truth; splits "all" (Euclidean), "x", "y", "z" (absolute coordinate errors) over all
-    samples, and "T<j>" (trial j). With `describe`, columns measuring the trials' coverage and
+    A recorded channel (learner `adapters.Observed`): its values as test inputs, the ground
+    truth as truth; splits "all" (Euclidean), "x", "y", "z" (absolute coordinate errors) over
+    all samples, and "T<j>" (trial j). With `describe`, columns measuring the trials' coverage and
     the arrays of Figs. 7.3/7.4 as artifacts.
     """
     p = cell.p
