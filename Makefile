@@ -19,8 +19,10 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 ## make test: the test suite (what CI runs)
+# --dist loadgroup keeps the tests of one xdist_group on one worker: tests/test_registry.py's
+# single `run all` of every protocol then runs once, not once per worker
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 tests
+	$(BIN)/python -m pytest -n 2 --dist loadgroup tests
 
 ## make figures: every registered protocol at SCALE (full by default)
 figures: $(STAMP)

@@ -6,10 +6,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 
+import protocols
 from suite import cli
 from suite.recording import read_entities
 from suite.table import TIMING_COLUMNS
@@ -147,39 +147,6 @@ def test_view_prints_the_viewer_command_without_a_display(smoke, capsys, monkeyp
     printed = capsys.readouterr().out
     assert "rerun" in printed and str(out / "fig-6.3a" / "recording.rrd") in printed
     assert cli.main(["view", "fig-6.3a", "--out", str(out / "nowhere")]) == 2
-
-
-import protocols  # noqa: E402
-
-# 6.3a/b run in the fixture above; these have smoke tests of their own (test_dynamics_protocols,
-# test_baseline_protocols) that check their numbers
-OWN_TESTS = {"fig-6.9a", "fig-6.9b", "fig-6.10", "fig-6.5", "cmp-fk-6dof", "fig-2.16"}
-# the illustrations of chapters 2-4 (tests/test_illustrations.py) and any protocol with a test
-# file of its own
-OWN_TESTS |= {pid for pid in protocols.available() if pid.startswith(("fig-3.", "fig-4.",
-                                                                        "fig-7.", "table-"))}
-# the decomposition of chapter 5 (tests/test_decomposition_protocols.py)
-OWN_TESTS |= {"fig-6.11", "fig-6.12", "fig-6.13", "fig-6.14", "fig-6.15a", "fig-6.15b",
-              "fig-6.16", "fig-6.17", "cmp-fk-real-arms"}
-OTHER = [pid for pid in protocols.available() if pid not in {"fig-6.3a", "fig-6.3b", *OWN_TESTS}]
-
-
-@pytest.mark.parametrize("pid", OTHER)
-def test_every_protocol_runs_at_smoke_scale(pid, tmp_path):
-    assert run(pid, "--out", str(tmp_path)) == 0
-    for name in OUTPUTS:
-        assert (tmp_path / pid / name).stat().st_size > 0, name
-    table = pd.read_csv(tmp_path / pid / "results.csv")
-    assert (table["status"] == "ok").all()
-    claims = json.loads((tmp_path / pid / "claims.json").read_text())["claims"]
-    assert len(claims) >= len(protocols.get(pid).claims)
-    if pid == "fig-6.8":
-        entities = read_entities(tmp_path / pid / "recording.rrd")
-        assert any(e.startswith("/world/control_net/") and e.endswith("/polygons") for e in entities)
-        # the row at 0 samples is the tool-free model: the tool lengthens the last link by
-        # 200 mm, so its error is exactly 200 mm at every configuration
-        start = table[table["n_train"] == 0]
-        assert np.abs(start[["mean", "max"]].to_numpy() - 200.0).max() < 1e-9
 
 
 def test_report_lists_every_protocol_with_its_verdicts(smoke):
