@@ -74,15 +74,17 @@ def test_parse_spec_roundtrip():
 # -- every registered learner through the path of a protocol's cells ---------------------------
 
 SCHEDULES = ("batch", "online")
+PROTOCOLS = protocols.available()
 _DEFAULTS = {f.name: f.default for f in dataclasses.fields(Protocol)}
 DEFAULT_KIND = (_DEFAULTS["inputs"], _DEFAULTS["targets"])
 
 
 @dataclasses.dataclass(frozen=True)
 class Case:
-    """One tiny cell: a data function of the protocols, the parameters a protocol would fix,
-    what the rows must say, and how many samples the learner meets (the last n_train)."""
-    data: str
+    """One tiny cell: the data function of protocol `source` (so that the cell follows the
+    data wherever a study moves it) with tiny parameters, what the rows must say, and how many
+    samples the learner meets (the last n_train)."""
+    source: str
     params: dict
     quantity: str
     unit: str
@@ -96,33 +98,29 @@ DYN = {"robot": "puma560_4dof", "delta_deg": 45.0, "qd_max": 0.25, "qdd_max": 1.
 POSES = {"robot": "dh4", "delta_deg": 45.0, "split": 2, "network": "decomposition", "n_test": 20,
          "splits": ("intra",)}
 # what a learner learns from (inputs, targets: a protocol's, or the class's bodyschema_inputs and
-# bodyschema_targets) -> the tiny cell of each schedule, from the data functions the protocols of
-# that kind name; each takes well under a second for every learner of its kind (measured)
+# bodyschema_targets) -> the tiny cell of each schedule, on the data function of a protocol of
+# that kind and schedule; each takes well under a second for every learner of its kind (measured)
 KINDS: dict[tuple[str, str], dict[str, Case]] = {
     DEFAULT_KIND: {
-        "batch": Case("suite.data.kinematics:positions", {**KIN, "n_train": 100},
-                      "position error", "mm", 100),
+        "batch": Case("fig-6.3a", {**KIN, "n_train": 100}, "position error", "mm", 100),
         # the true arm holds a 100 mm tool, the start body has none: the stream has something
         # to teach
-        "online": Case("suite.data.kinematics:position_stream",
-                       {**KIN, "tool_mm": 100.0, "start_robot": "dh3", "n_total": 60,
-                        "n_checkpoints": 3}, "position error", "mm", 60),
+        "online": Case("fig-6.8", {**KIN, "tool_mm": 100.0, "start_robot": "dh3", "n_total": 60,
+                                   "n_checkpoints": 3}, "position error", "mm", 60),
     },
     ("dynamics state", "torques"): {
-        "batch": Case("suite.data.dynamics:state_box", {**DYN, "n_train": 200}, "torque error",
-                      "N·m", 200),
-        # one period of the figure eight, 42 samples of which every other one is learned
-        "online": Case("suite.data.dynamics:figure_eight_stream",
-                       {"period_s": 10.0, "samples_per_period": 42, "periods": 1, "substeps": 2,
-                        "n_checkpoints": 3, "splits": ("test",)}, "torque error", "N·m", 21),
+        "batch": Case("fig-6.9a", {**DYN, "n_train": 200}, "torque error", "N·m", 200),
+        # one period of the figure eight: 42 samples, every other one learned
+        "online": Case("fig-6.10", {"period_s": 10.0, "samples_per_period": 42, "periods": 1,
+                                    "substeps": 2, "n_checkpoints": 3, "splits": ("test",)},
+                       "torque error", "N·m", 21),
     },
     ("joint angles", "poses"): {
         # two 2-DoF parts, each on its own 3 x 3 lattice
-        "batch": Case("suite.data.poses:lattice", {**POSES, "nodes_per_dim": 3},
-                      "position error", "mm", 18),
-        "online": Case("suite.data.poses:pose_stream",
-                       {**POSES, "tool_mm": 100.0, "start_robot": "dh4", "n_total": 40,
-                        "n_checkpoints": 3}, "position error", "mm", 40),
+        "batch": Case("fig-6.11", {**POSES, "nodes_per_dim": 3}, "position error", "mm", 18),
+        "online": Case("fig-6.15a", {**POSES, "tool_mm": 100.0, "start_robot": "dh4",
+                                     "n_total": 40, "n_checkpoints": 3},
+                       "position error", "mm", 40),
     },
 }
 
@@ -163,7 +161,7 @@ def tiny_protocol(name: str, schedule: str) -> tuple[Protocol, Case]:
     inputs, targets = kind_of(_class(name))
     case = KINDS[(inputs, targets)][schedule]
     proto = Protocol(id=f"registry-{schedule}", title="one tiny cell", thesis_ref="-",
-                     description="tests/test_registry.py", data=case.data,
+                     description="tests/test_registry.py", data=PROTOCOLS[case.source].data,
                      learners=(spec_of(name, schedule),), fixed=dict(case.params),
                      scales={"smoke": Scale({})}, schedule=schedule, inputs=inputs,
                      targets=targets)
@@ -264,14 +262,17 @@ def test_the_lists_of_cases_name_registered_learners_and_kinds():
     for name, by_schedule in PARAMS.items():
         assert set(by_schedule) <= set(SCHEDULES), name
         assert all(reason for _, reason in by_schedule.values()), name
-    assert all(set(cases) == set(SCHEDULES) for cases in KINDS.values())
+    for kind, cases in KINDS.items():
+        assert set(cases) == set(SCHEDULES), kind
+        for schedule, case in cases.items():
+            source = PROTOCOLS[case.source]
+            assert (source.inputs, source.targets, source.schedule) == (*kind, schedule), case
     # every kind of data here is one that a learner declares (or the default)
     assert set(KINDS) == {kind_of(_class(n)) for n in reg} | {DEFAULT_KIND}
 
 
 # -- every registered protocol at smoke scale, all in one run ----------------------------------
 
-PROTOCOLS = protocols.available()
 RUN_ALL = pytest.mark.xdist_group("run-all")   # the fixture runs once, on one worker
 CLAIM_KEYS = {"id", "reading", "learner", "thesis", "criterion", "measured", "reproduced",
               "detail"}
