@@ -41,7 +41,7 @@ cmp-%: $(STAMP)
 
 ## make bench: speed targets, printed as ratios (never asserted)
 bench: $(STAMP)
-	$(BIN)/python -m suite.bench
+	$(BIN)/python -m suite.app.bench
 
 list: $(STAMP)
 	$(BIN)/bodyschema list

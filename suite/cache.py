@@ -10,7 +10,7 @@ own package they import, followed statically through their import statements (`f
 import ...`, `from . import basis`, parent packages' __init__), learners named inside the spec
 (a decomposition's inner learners), the models and tables under robots/, and the harness files
 that shape a cell's rows (suite/schedules.py, suite/protocol.py with the random streams,
-suite/runner.py, suite/metrics.py). So a change to LWPR recomputes LWPR's cells only, and a
+suite/worker.py, suite/metrics.py). So a change to LWPR recomputes LWPR's cells only, and a
 change to the KBM basis every KBM cell. Not in it: protocols (a cell carries all their
 parameters; a data function defined in a protocol file is followed like any module), figures,
 claims, reports and recordings, which are redrawn from the rows on every run.
@@ -31,7 +31,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 PROJECT = ("suite", "learners", "robots", "protocols")
-ALWAYS = ("suite.schedules", "suite.protocol", "suite.runner", "suite.metrics")
+ALWAYS = ("suite.schedules", "suite.protocol", "suite.worker", "suite.metrics")
 CACHEABLE = {"ok", "invalid"}
 FORMAT = 2  # bump when the stored value's layout or the key's recipe changes
 

@@ -11,6 +11,9 @@ then reported as `crashed`. Time and memory limits are the cluster's own here (t
 """
 from __future__ import annotations
 
+from .cache import cell_key
+from .worker import failed, run_cell
+
 
 def client_for(scheduler, jobs: int):
     """A distributed.Client: `scheduler` is a Client already, "local" (a LocalCluster of `jobs`
@@ -31,10 +34,6 @@ def run(cells, scheduler, on_result, jobs: int = 2, on_start=None) -> None:
     submitted (the scheduler, not this process, decides when it starts), and
     `on_result(cell, (index, rows, artifacts))` for each cell as it ends, as with suite.pool."""
     from distributed import as_completed
-
-    from .cache import cell_key
-    from .pool import failed
-    from .runner import run_cell
 
     client, own = client_for(scheduler, jobs)
     try:

@@ -26,18 +26,7 @@ from collections import deque
 from dataclasses import dataclass
 from multiprocessing.connection import wait
 
-
-def _rows(cell, status: str, message: str) -> list[dict]:
-    params = {k: (list(v) if isinstance(v, tuple) else v) for k, v in cell.params if k != "splits"}
-    base = {"protocol": cell.protocol, "learner": cell.learner, "repetition": cell.repetition,
-            **params}
-    return [{**base, "split": s, "status": status, "error": message}
-            for s in dict(cell.params).get("splits") or ("",)]
-
-
-def failed(cell, status: str, message: str):
-    """The result of a cell that did not finish: rows with `status` and the message."""
-    return cell.index, _rows(cell, status, message), {}
+from .worker import failed, run_cell
 
 
 def _limit_memory(gb: float | None) -> None:
@@ -49,8 +38,6 @@ def _limit_memory(gb: float | None) -> None:
 
 
 def _worker(conn) -> None:
-    from .runner import run_cell
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C stops
     while True:
         try:

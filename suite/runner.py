@@ -1,18 +1,17 @@
-"""Runs a protocol's cells (serially or in worker processes) and writes its outputs.
+"""Runs a protocol's cells (in worker processes) and writes its outputs.
 
-The path of one cell: `Protocol.cells` -> `run_cell` -> the data function (suite.data) -> a new
-learner (learners.create) -> the schedule (suite.schedules: batch or online) -> rows of the
-tidy table (suite.table) and, for recorded cells, arrays for the recording and figure.
+The cells of `Protocol.cells` go to isolated worker processes (suite.pool) or to a Dask cluster
+(suite.cluster), where `suite.worker.run_cell` turns each into rows of the tidy table
+(suite.table) and, for recorded cells, arrays for the recording and figure.
 
-`run` does one protocol: `prepare` (bad input refused, cells expanded), its cells, `finish` (the
-outputs). `run_many` (`bodyschema run all`) prepares every protocol first, then streams the cells
-of all of them through one pool run and finishes each protocol as soon as its cells are in.
+`run` does one protocol: `prepare` (bad input refused, cells expanded), its cells (`run_plan`),
+`finish` (the outputs). `run_many` (`bodyschema run all`) takes every protocol prepared first,
+streams the cells of all of them through one pool run and finishes each protocol as soon as its
+cells are in.
 
 `results/<id>/`: results.csv, figure.png, figure.pdf, claims.json, summary.md, manifest.json,
 recording.rrd and (when the figure needs arrays) artifacts.npz, each written atomically. A cell
-that raises becomes rows with status "error" and its message; the run goes on. A cell that the
-schedule skips (a time budget, or a learner whose optional package is not installed) gets
-status "skipped" with the reason.
+that raises becomes rows with status "error" and its message (suite.worker); the run goes on.
 """
 from __future__ import annotations
 
@@ -27,53 +26,18 @@ import sys
 import tempfile
 import threading
 import time
-import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
-# threadpool_limits (run_cell) limits only the BLAS libraries already loaded: scipy's own OpenBLAS,
-# loaded here, and not lazily by a cell's first scipy.linalg call, so that the first cell of a
-# worker also runs on one BLAS thread (its bits then equal every later cell's: measured, a
-# Cholesky least-squares fit of 4000 samples otherwise differed in the 15th digit)
-import scipy.linalg  # noqa: F401
 from threadpoolctl import threadpool_limits
 
-from . import __version__, io, report, schedules
+from . import __version__, cluster, io, outputs, pool, schedules
 from .loading import load_callable
 from .protocol import Cell, Protocol, UsageError
 from .table import tidy
 
 REPO = Path(__file__).resolve().parent.parent
-
-
-def run_cell(cell: Cell):
-    """(index, rows, artifacts): rows carry the cell's parameters; an exception becomes rows
-    with status 'error' and the message, so a sweep always has a row for every cell."""
-    params = {k: v for k, v in cell.params if k != "splits"}
-    base = {"protocol": cell.protocol, "learner": cell.learner, "repetition": cell.repetition,
-            **{k: (list(v) if isinstance(v, tuple) else v) for k, v in params.items()}}
-    splits = dict(cell.params).get("splits") or ("",)
-    # One BLAS thread per cell: results do not depend on --jobs, and workers do not oversubscribe.
-    with threadpool_limits(limits=1):
-        try:
-            schedules.require(cell.learner)  # an optional package missing: skipped, no work
-            data = load_callable(cell.data)(cell)
-            rows, artifacts = schedules.run(cell, data)
-        except schedules.Skipped as exc:  # not a failure: the reason is the message
-            extra = exc.args[1] if len(exc.args) > 1 else {}
-            return cell.index, [{**base, "split": s, "n_train": params.get("n_train"),
-                                 **extra, "status": "skipped", "error": exc.args[0]}
-                                for s in splits], {}
-        except MemoryError as exc:
-            return cell.index, [{**base, "split": s, "status": "out-of-memory",
-                                 "error": f"MemoryError: {exc}"} for s in splits], {}
-        except Exception as exc:  # recorded, not raised: the sweep goes on
-            msg = f"{type(exc).__name__}: {exc}"
-            tb = traceback.format_exc(limit=-3)
-            return cell.index, [{**base, "split": s, "status": "error", "error": msg,
-                                 "traceback": tb} for s in splits], {}
-    return cell.index, [{**base, "status": "ok", "error": "", **row} for row in rows], artifacts
 
 
 @dataclass
@@ -162,10 +126,8 @@ def _stream(cells, jobs: int, on_cell, cache, scheduler, bar, limits, on_start=N
         if not todo:
             pass
         elif scheduler is not None:
-            from . import cluster
             cluster.run(todo, scheduler, on_result, jobs, on_start and started)
         else:
-            from . import pool
             pool.run(todo, jobs, on_result, limits, on_start and started)
     except KeyboardInterrupt:
         raise Interrupted(kept, len(cells)) from None
@@ -311,16 +273,23 @@ def prepare(protocol: Protocol, scale: str = "full", out_dir: str | Path = "resu
             overrides: dict | None = None, cell_timeout_s: float | None = None,
             cell_memory_gb: float | None = None) -> Plan:
     """The run of `protocol` at `scale` into `out_dir/<id>/`, its cells expanded. Bad input
-    (seed, learners, output folder, parameters the protocol's `validate` refuses) raises
-    UsageError here, so a caller that prepares every protocol first refuses it before any cell
-    runs. Limits: the command line's, else the protocol's, else the harness's defaults."""
-    if not isinstance(seed, int) or seed < 0:
-        raise UsageError(f"seed must be a non-negative integer, got {seed!r}")
+    (scale, learners, seed, jobs, limits, output folder, parameters the protocol's `validate`
+    refuses) raises UsageError here, the one place these are checked, so a caller that prepares
+    every protocol first refuses it before any cell runs; the messages name the command line's
+    options. Limits: the command line's, else the protocol's, else the harness's defaults."""
+    cells = protocol.cells(scale, seed, learners, overrides)  # refuses a scale it does not have
     for spec in dict.fromkeys(map(str, learners or protocol.own_learners(scale))):
         schedules.check_learner(protocol, spec)
+    if not isinstance(jobs, int) or jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {jobs!r}")
+    if not isinstance(seed, int) or seed < 0:
+        raise UsageError(f"--seed must be a non-negative integer, got {seed!r}")
+    if cell_timeout_s is not None and cell_timeout_s <= 0:
+        raise UsageError(f"--cell-timeout must be > 0 seconds, got {cell_timeout_s}")
+    if cell_memory_gb is not None and cell_memory_gb <= 0:
+        raise UsageError(f"--cell-memory must be > 0 GB, got {cell_memory_gb}")
     out_dir = Path(out_dir)
     check_output(out_dir)
-    cells = protocol.cells(scale, seed, learners, overrides)
     if protocol.validate:
         check = load_callable(protocol.validate)
         for params in dict.fromkeys(c.params for c in cells):
@@ -339,12 +308,19 @@ def run(protocol: Protocol, scale: str = "full", out_dir: str | Path = "results"
         cell_timeout_s: float | None = None, cell_memory_gb: float | None = None,
         scheduler=None, bar=None) -> RunResult:
     """Run every cell of `protocol` at `scale` and write its complete output set to
-    `out_dir/<id>/`. Bad input (seed, learners, output folder) is refused before any cell."""
-    start = time.time()
+    `out_dir/<id>/`: `prepare` (bad input refused before any cell), then `run_plan`."""
     plan = prepare(protocol, scale, out_dir, jobs, seed, learners, command, record, overrides,
                    cell_timeout_s, cell_memory_gb)
-    with _progress(bar, len(plan.cells), f"{protocol.id} ({scale})", progress) as bar:
-        done, cached = _in_order(plan.cells, jobs, cache, scheduler, bar,
+    return run_plan(plan, progress, cache, scheduler, bar)
+
+
+def run_plan(plan: Plan, progress: bool = True, cache=None, scheduler=None,
+             bar=None) -> RunResult:
+    """Run the cells of a prepared plan on `plan.jobs` workers (or on a Dask cluster,
+    `scheduler`) and write its outputs (`finish`)."""
+    start = time.time()
+    with _progress(bar, len(plan.cells), f"{plan.protocol.id} ({plan.scale})", progress) as bar:
+        done, cached = _in_order(plan.cells, plan.jobs, cache, scheduler, bar,
                                  lambda cell: (plan.timeout_s, plan.memory_gb))
     return finish(plan, done, cached, start, time.time() - start)
 
@@ -517,7 +493,7 @@ def _write_outputs(plan: Plan, done, artifacts, table, failed, skipped, cached, 
     protocol, scale, cells, learners = plan.protocol, plan.scale, plan.cells, plan.learners
     with io.atomic_path(out / "results.csv") as tmp:
         table.to_csv(tmp, index=False)
-    claims = report.evaluate_claims(protocol, table)
+    claims = outputs.evaluate_claims(protocol, table)
     io.write_json(out / "claims.json", {"protocol": protocol.id, "scale": scale, "claims": claims})
 
     errors = []
@@ -526,7 +502,7 @@ def _write_outputs(plan: Plan, done, artifacts, table, failed, skipped, cached, 
         io.write_arrays(out / "artifacts.npz", kept)
     if protocol.figure is not None:
         try:
-            report.save_figure(protocol.figure(table, protocol, kept), out / "figure")
+            outputs.save_figure(protocol.figure(table, protocol, kept), out / "figure")
         except Exception as exc:
             errors.append(f"figure: {type(exc).__name__}: {exc}")
     if plan.record:
@@ -551,5 +527,5 @@ def _write_outputs(plan: Plan, done, artifacts, table, failed, skipped, cached, 
                                              for rows, _ in done if rows), 3)},
     }
     io.write_json(out / "manifest.json", manifest)
-    io.write_text(out / "summary.md", report.summary_markdown(protocol, table, claims, manifest))
+    io.write_text(out / "summary.md", outputs.summary_markdown(protocol, table, claims, manifest))
     return errors

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from suite import cli
+from suite.app import cli
 from suite.data import armar
 
 STATS = ["mean", "median", "std", "iqr", "max"]

@@ -11,7 +11,7 @@ import pytest
 
 import learners
 import robots
-from suite import cli
+from suite.app import cli
 
 
 def run(*argv):

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from suite import cli
+from suite.app import cli
 from suite.recording import read_entities
 
 OUTPUTS = ["results.csv", "figure.png", "figure.pdf", "claims.json", "summary.md",

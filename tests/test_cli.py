@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from suite import cli
+from suite.app import cli
 from suite.recording import read_entities
 from suite.table import TIMING_COLUMNS
 

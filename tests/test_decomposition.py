@@ -355,6 +355,6 @@ def test_scikit_learn_conformance():
 
 
 def test_bench_runs(capsys):
-    from suite.bench.decomposition import bench
+    from suite.app.bench.decomposition import bench
     bench(n_samples=2000, repeats=1)
     assert "ratio" in capsys.readouterr().out

@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 import protocols
-from suite import claims, cli
+from suite import claims
+from suite.app import cli
 from suite.protocol import Cell
 from suite.recording import read_entities
 

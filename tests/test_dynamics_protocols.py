@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from suite import cli
+from suite.app import cli
 from suite.recording import read_entities
 
 PIDS = ("fig-6.9a", "fig-6.9b", "fig-6.10")

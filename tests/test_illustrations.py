@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from suite import cli, report, viewer
+from suite.app import cli, report, viewer
 from suite.recording import read_entities
 
 L = {"psom": "psom_nodes_per_dim_5_fit_mode_grid", "delta42": "kbm-delta_form_spline_learning_rate_0.5",

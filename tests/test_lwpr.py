@@ -6,7 +6,7 @@ from sklearn.exceptions import NotFittedError
 from sklearn.utils.estimator_checks import check_estimator
 
 from learners.lwpr import LWPR
-from suite.bench.lwpr import CROSS, DH4, cross, cross_case, dh4_case
+from suite.app.bench.lwpr import CROSS, DH4, cross, cross_case, dh4_case
 
 GRID = np.array(np.meshgrid(*2 * [np.linspace(-1, 1, 41)])).reshape(2, -1).T
 

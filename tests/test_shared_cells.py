@@ -6,7 +6,7 @@ import pytest
 
 import protocols
 from suite.cache import CellCache, cell_key
-from suite.runner import run_cell
+from suite.worker import run_cell
 
 SHARED = [p for p in protocols.available().values() if p.cells_of]
 

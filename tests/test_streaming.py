@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 import protocols
-from suite import cli, runner
+from suite import runner
+from suite.app import cli
 from suite.cache import CellCache
 from suite.table import TIMING_COLUMNS
 

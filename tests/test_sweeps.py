@@ -12,7 +12,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from suite import cli, runner
+from suite import runner
+from suite.app import cli
 from suite.table import TIMING_COLUMNS
 
 REPO = Path(__file__).resolve().parent.parent
@@ -232,7 +233,7 @@ def test_a_workers_first_cell_gives_the_bits_of_any_later_one():
     is loaded lazily; a limit set before it loads would not bind it)."""
     import subprocess
     import sys
-    code = ("import sys, protocols; from suite.runner import run_cell; "
+    code = ("import sys, protocols; from suite.worker import run_cell; "
             "cells = protocols.get('fig-6.3a').cells('quick', overrides={'n_test': 50}, "
             "learners=['kbm-llms:solver=cholesky']); "
             "[run_cell(cells[i]) for i in map(int, sys.argv[1:-1])]; "

@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from .protocol import SCALES, UsageError
+from ..protocol import SCALES, UsageError
 
 EXIT_USAGE = 2
 
@@ -62,22 +62,10 @@ def parse_overrides(items) -> dict:
 
 def cmd_run(args) -> int:
     import protocols
-    from . import runner
+    from .. import runner
 
     targets = list(protocols.available().values()) if args.protocol == "all" else [
         protocols.get(args.protocol)]
-    from .schedules import check_learner
-
-    for proto in targets:
-        if args.scale not in proto.scales:
-            raise UsageError(f"protocol {proto.id!r} has no scale {args.scale!r}; choose from "
-                             f"{', '.join(proto.scales)}")
-        for spec in dict.fromkeys(args.learner or proto.own_learners(args.scale)):
-            check_learner(proto, spec)  # every bad input refused before any cell runs
-    if args.jobs < 1:
-        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
-    if args.seed < 0:
-        raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
     overrides = parse_overrides(args.overrides or [])
     if args.data:
         if not Path(args.data).exists():
@@ -85,11 +73,13 @@ def cmd_run(args) -> int:
         overrides["data_path"] = str(Path(args.data).resolve())
     custom = bool(args.learner or overrides)
     out = Path(args.out) if args.out else default_out(args.scale, custom)
-    if args.cell_timeout is not None and args.cell_timeout <= 0:
-        raise UsageError(f"--cell-timeout must be > 0 seconds, got {args.cell_timeout}")
-    if args.cell_memory is not None and args.cell_memory <= 0:
-        raise UsageError(f"--cell-memory must be > 0 GB, got {args.cell_memory}")
-    runner.check_output(out)
+    common = dict(scale=args.scale, out_dir=out, jobs=args.jobs, seed=args.seed,
+                  learners=args.learner or None, overrides=overrides or None,
+                  cell_timeout_s=args.cell_timeout, cell_memory_gb=args.cell_memory,
+                  command="bodyschema " + " ".join(sys.argv[1:]))
+    # runner.prepare checks every input (scale, learners, seed, jobs, limits, output folder, the
+    # protocol's parameters); every protocol is prepared before any cell runs
+    plans = [runner.prepare(proto, **common) for proto in targets]
     if args.scheduler:
         try:
             import distributed  # noqa: F401
@@ -97,19 +87,14 @@ def cmd_run(args) -> int:
             raise UsageError("--scheduler needs dask's distributed package: "
                              "pip install -e '.[dask]'") from None
     cache = None if args.no_cache else _cache()
-    common = dict(scale=args.scale, out_dir=out, jobs=args.jobs, seed=args.seed,
-                  learners=args.learner or None, overrides=overrides or None,
-                  cell_timeout_s=args.cell_timeout, cell_memory_gb=args.cell_memory,
-                  command="bodyschema " + " ".join(sys.argv[1:]))
     try:
-        if len(targets) == 1:
-            results = [runner.run(targets[0], progress=not args.quiet, cache=cache,
-                                  scheduler=args.scheduler, **common)]
+        if len(plans) == 1:
+            results = [runner.run_plan(plans[0], progress=not args.quiet, cache=cache,
+                                       scheduler=args.scheduler)]
             _report(results[0])
         else:
-            # every protocol's input checked before any cell; then one stream of all their
-            # cells, each protocol's outputs written (and reported) as soon as its cells are in
-            plans = [runner.prepare(proto, **common) for proto in targets]
+            # one stream of all the protocols' cells, each protocol's outputs written (and
+            # reported) as soon as its cells are in
             with _bar(sum(len(p.cells) for p in plans), "all protocols",
                       not args.quiet) as overall:
                 results = runner.run_many(plans, jobs=args.jobs, cache=cache,
@@ -149,7 +134,7 @@ def _bar(total: int, desc: str, enabled: bool):
 
 
 def _cache():
-    from .cache import CellCache
+    from ..cache import CellCache
     return CellCache()
 
 
@@ -188,8 +173,8 @@ def _folder(args) -> Path:
 
 def cmd_plot(args) -> int:
     import protocols
-    from . import io, report
-    from .table import read_run
+    from .. import io, outputs
+    from ..table import read_run
 
     proto = protocols.get(args.protocol)
     out = _folder(args)
@@ -199,8 +184,8 @@ def cmd_plot(args) -> int:
                          f"`{_run_command(proto.id, args.scale, out)}` first")
     table, manifest = read_run(folder)
     # everything is computed before anything is written
-    claims = report.evaluate_claims(proto, table)
-    summary = report.summary_markdown(proto, table, claims, manifest)
+    claims = outputs.evaluate_claims(proto, table)
+    summary = outputs.summary_markdown(proto, table, claims, manifest)
     arrays = folder / "artifacts.npz"
     figure = (proto.figure(table, proto, io.read_arrays(arrays) if arrays.is_file() else {})
               if proto.figure is not None else None)
@@ -208,7 +193,7 @@ def cmd_plot(args) -> int:
                                            "claims": claims})
     io.write_text(folder / "summary.md", summary)
     if figure is not None:
-        report.save_figure(figure, folder / "figure")
+        outputs.save_figure(figure, folder / "figure")
     print(f"{proto.id}: figure, claims and summary redrawn from {folder / 'results.csv'}")
     return 0
 
@@ -228,7 +213,8 @@ def cmd_view(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from . import io, report
+    from .. import io
+    from . import report
 
     out = _folder(args)
     io.write_text(out / "REPRODUCTION.md", report.reproduction_report(out))

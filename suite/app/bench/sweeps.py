@@ -1,5 +1,5 @@
 """Cost of the sweep machinery: the cell cache's overhead on a smoke run, a warm rerun, and the
-Dask backend's overhead per cell (`python -m suite.bench sweeps`)."""
+Dask backend's overhead per cell (`python -m suite.app.bench sweeps`)."""
 from __future__ import annotations
 
 import tempfile

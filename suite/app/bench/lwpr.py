@@ -1,7 +1,7 @@
 """LWPR against the reference library (Klanke, Vijayakumar & Schaal, `ipab-slmc/lwpr`), and the
 speed of its updates at d = 7.
 
-Prints, asserts nothing: `python -m suite.bench lwpr`. The reference's numbers were measured
+Prints, asserts nothing: `python -m suite.app.bench lwpr`. The reference's numbers were measured
 with its C library on the same data and settings (its defaults otherwise, norm_in = norm_out =
 1, prediction cutoff 0.001); they are constants here, the ratios are ours / reference's.
 The update cost grows with the number of receptive fields (every sample meets all of them), so

@@ -31,7 +31,7 @@ def main(argv=None) -> None:
     import argparse
 
     benches = _benches()
-    ap = argparse.ArgumentParser(prog="python -m suite.bench", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m suite.app.bench", description=__doc__)
     ap.add_argument("only", nargs="*", metavar="BENCH",
                     help=f"benches to run (default all): {', '.join(benches)}")
     names = ap.parse_args(argv).only or list(benches)

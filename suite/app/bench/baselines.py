@@ -1,5 +1,5 @@
-"""Speed of the baseline learners, printed (never asserted): `python -m suite.bench baselines`
-(`--full` adds complete default GPR fits, tens of minutes).
+"""Speed of the baseline learners, printed (never asserted): `python -m suite.app.bench
+baselines` (`--full` adds complete default GPR fits, tens of minutes).
 
 GPR's fit is cubic in the samples it holds, which is why it has `max_samples`; PSOM's prediction
 is linear in its k**d weights, which is what makes lattices of many joints slow. BLAS runs with
