@@ -29,6 +29,7 @@ from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ._tags import FiniteMultiOutputMixin
 from ._validation import check_X
 from . import LearnerError, create
 from .kbm.pose import orthonormalize, pose_targets
@@ -184,7 +185,7 @@ def _is_fitted(est) -> bool:
 
 # -- the composite ------------------------------------------------------------------------------
 
-class Decomposition(RegressorMixin, BaseEstimator):
+class Decomposition(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
     """Forward kinematics as a product of learned shorter kinematics (thesis chapter 5).
 
     X are joint angles in rad, (n_samples, n_dof), in chain order from the base; targets Y are
@@ -678,9 +679,7 @@ class Decomposition(RegressorMixin, BaseEstimator):
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
-        tags.input_tags.allow_nan = False
-        tags.target_tags.single_output = False
-        tags.target_tags.multi_output = True
+        tags.target_tags.single_output = False  # the targets are poses, never one output
         return tags
 
 

@@ -19,10 +19,12 @@ from sklearn.mixture import GaussianMixture
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ._tags import FiniteMultiOutputMixin
+
 __all__ = ["GaussianMixtureRegression"]
 
 
-class GaussianMixtureRegression(RegressorMixin, BaseEstimator):
+class GaussianMixtureRegression(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
     """Gaussian mixture regression: EM on joint (x, y), prediction E[y | x] (thesis Eq. 2.10).
 
     X are joint angles in rad, (n_samples, n_dof); y are outputs in SI units, (n_samples,) or
@@ -170,10 +172,3 @@ class GaussianMixtureRegression(RegressorMixin, BaseEstimator):
         D = M - mean[:, None, :]
         return (np.einsum("nk,kop->nop", h, self._cov_cond)
                 + np.einsum("nk,nko,nkp->nop", h, D, D))
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.input_tags.allow_nan = False
-        tags.target_tags.single_output = True
-        tags.target_tags.multi_output = True
-        return tags

@@ -13,6 +13,8 @@ from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ._tags import FiniteMultiOutputMixin
+
 __all__ = ["GaussianProcess"]
 
 # Hyper-parameter bounds. Length scales are in rad: below 1e-2 rad the kernel forgets its
@@ -117,7 +119,7 @@ class _GaussianProcessRegressor(GaussianProcessRegressor):
         return log_likelihood, gradient
 
 
-class GaussianProcess(RegressorMixin, BaseEstimator):
+class GaussianProcess(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
     """Gaussian process regression, ARD squared-exponential kernel + white noise (Eq. 2.14).
 
     X are joint angles in rad, (n_samples, n_dof); y are outputs in SI units, (n_samples,) or
@@ -250,10 +252,3 @@ class GaussianProcess(RegressorMixin, BaseEstimator):
     def _shape(self, a):
         # scikit-learn drops the output axis of a one-column y; the fitted y's shape is kept here
         return a if self._y_1d else a.reshape(len(a), -1)
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.input_tags.allow_nan = False
-        tags.target_tags.single_output = True
-        tags.target_tags.multi_output = True
-        return tags

@@ -12,6 +12,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
+from ._tags import FiniteMultiOutputMixin
 from ._validation import check_X, check_X_y
 from .online import LEARNING_RATE, nlms_factors, nlms_rows, nlms_step
 from .tensor import chunks
@@ -90,7 +91,7 @@ def _normal_equations(B, Y, min_rcond: float):
     return C / scale[:, None], B.shape[1]
 
 
-class LinearBasisRegressor(RegressorMixin, BaseEstimator):
+class LinearBasisRegressor(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
     """Base of models B(X) @ C. Subclasses define `_design(X)` and `_parameter_constraints`,
     and `_check_params()` for what the constraints cannot express."""
 
@@ -154,14 +155,6 @@ class LinearBasisRegressor(RegressorMixin, BaseEstimator):
     def n_params_(self) -> int:
         """Fitted numbers the model holds: every entry of `control_points_`."""
         return int(self.control_points_.size)
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        # Inputs are joint angles (and rates): any finite real is valid, none may be missing.
-        tags.input_tags.allow_nan = False
-        tags.target_tags.single_output = True
-        tags.target_tags.multi_output = True
-        return tags
 
 
 class DeltaRuleMixin:

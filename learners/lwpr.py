@@ -67,6 +67,8 @@ from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ._tags import FiniteMultiOutputMixin
+
 __all__ = ["LWPR"]
 
 _W_UPDATE = 0.001     # an RF learns from a sample that activates it above this (library value)
@@ -608,7 +610,7 @@ def _as_scale(value, data: np.ndarray, name: str) -> np.ndarray:
     return a
 
 
-class LWPR(RegressorMixin, BaseEstimator):
+class LWPR(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
     """LWPR as in the reference library (Klanke, Vijayakumar & Schaal 2008), with its defaults.
 
     X : (n_samples, n_dof) inputs (joint angles in rad); y : (n_samples,) or (n_samples, n_out).
@@ -875,10 +877,3 @@ class LWPR(RegressorMixin, BaseEstimator):
         check_is_fitted(self, "fields_")
         F = self.fields_
         return np.bincount(F.ints[: F.n, _OUT], minlength=self.n_outputs_).tolist()
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.input_tags.allow_nan = False
-        tags.target_tags.single_output = True
-        tags.target_tags.multi_output = True
-        return tags

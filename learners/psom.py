@@ -22,6 +22,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
+from ._tags import FiniteMultiOutputMixin
 from ._validation import check_X, check_X_y
 from .online import LEARNING_RATE, nlms_factors
 from .tensor import chunks, index_table, tensor_basis
@@ -71,7 +72,7 @@ def second_difference_operator(n_dof: int, k: int) -> scipy.sparse.csr_matrix:
     return scipy.sparse.vstack(blocks, format="csr")
 
 
-class PSOM(RegressorMixin, BaseEstimator):
+class PSOM(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
     """PSOM: tensor-product Lagrange interpolant on a lattice of joint angles (thesis 3.1.1).
 
     X are joint angles in rad, (n_samples, n_dof); y are outputs in SI units, (n_samples,) or
@@ -249,13 +250,6 @@ class PSOM(RegressorMixin, BaseEstimator):
         d, k = self.nodes_.shape
         DW = second_difference_operator(d, k) @ self.weights_
         return float(np.sum(DW * DW))
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.input_tags.allow_nan = False
-        tags.target_tags.single_output = True
-        tags.target_tags.multi_output = True
-        return tags
 
 
 class PSOMPlus(PSOM):

@@ -26,6 +26,8 @@ from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ._tags import FiniteMultiOutputMixin
+
 __all__ = ["XCSF"]
 
 INSTALL_HINT = "pip install -e '.[xcsf]'"
@@ -50,7 +52,7 @@ def _import_xcsf():
     return xcsf
 
 
-class XCSF(RegressorMixin, BaseEstimator):
+class XCSF(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
     """XCSF learning classifier system (Wilson 2002) on the `xcsf` package (optional extra).
 
     X : (n_samples, n_dof) inputs (joint angles in rad); y : (n_samples,) or (n_samples, n_out).
@@ -187,8 +189,5 @@ class XCSF(RegressorMixin, BaseEstimator):
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
-        tags.input_tags.allow_nan = False
-        tags.target_tags.single_output = True
-        tags.target_tags.multi_output = True
         tags.non_deterministic = self.random_state is None
         return tags
