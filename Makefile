@@ -43,7 +43,7 @@ cmp-%: $(STAMP)
 
 ## make bench: speed targets, printed as ratios (never asserted)
 bench: $(STAMP)
-	$(BIN)/python -m suite.bench
+	$(BIN)/python -m suite.app.bench
 
 list: $(STAMP)
 	$(BIN)/bodyschema list

@@ -9,7 +9,7 @@ import pytest
 
 import robots
 from protocols.armar import data, recording, sensors, simulation, thesis
-from suite import cli
+from suite.app import cli
 
 STATS = ["mean", "median", "std", "iqr", "max"]
 PROTOCOLS = ["table-7.1", "table-7.2", "table-7.3", "table-7.4", "table-7.5", "table-7.6",

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 import protocols
-from suite import cli
+from suite.app import cli
 from suite.recording import read_entities
 from suite.table import TIMING_COLUMNS
 

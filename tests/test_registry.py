@@ -23,17 +23,18 @@ import numpy as np
 import pandas as pd
 import pytest
 
-# The harness's entry points this file uses, in one place: the application layer and the
-# worker may move (suite.app.cli, suite.worker.run_cell), the names stay.
+# The harness's entry points this file uses, in one place: the CLI of the application layer,
+# the runner's prepare (every spec check) and the worker's run_cell (a cell as a worker runs it).
 import learners
 import protocols
 from learners.kbm import KBMLeastSquares
-from suite import cli
+from suite.app import cli
 from suite.metrics import STATS
 from suite.protocol import Protocol, Scale, UsageError
 from suite.recording import read_entities
-from suite.runner import prepare, run_cell
+from suite.runner import prepare
 from suite.table import LEAD_COLUMNS, NOT_INSTALLED, STATUSES, not_installed, read_run, tidy
+from suite.worker import run_cell
 
 
 def test_project_learners_come_through_the_entry_point_group():
