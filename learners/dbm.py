@@ -154,7 +154,7 @@ def _design_row(x, alpha, row):
     tensor_row(G, row[pos:])
 
 
-@njit(cache=True)
+@njit  # not cached: it calls the fast-math kernels of learners.online (see there)
 def _step(C, x, y, alpha, rate, row):
     _design_row(x, alpha, row)
     nlms_step(C, row, y, rate)

@@ -28,9 +28,16 @@ LEARNING_RATE = [Interval(Real, 0.0, 1.0, closed="right")]
 # The sums of a step (|b|^2, b C) may be reordered so that they vectorize: they then differ from
 # a sequential sum in the last bits (1e-16 relative), not in accuracy.
 _FAST = {"reassoc", "nsz", "contract"}
+# Not cached on disk, nor is any compiled caller of these kernels (KBMDelta's and DBMDelta's
+# steps): numba compiles a fast-math callee into a caller compiled in the same process
+# differently from one loaded from its cache, so with cache=True a process's first run (an
+# empty cache: a fresh clone) gave results 1e-16..1e-14 relative apart from every later run.
+# Compiled in each process, a run gives the same bits whatever the cache holds, those of the
+# fresh clone that wrote results/ (tests/test_determinism.py); the cost is about 1 s of
+# compilation per process that uses them.
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(fastmath=_FAST)
 def _outputs3(c, b, y, f):
     # three outputs (positions): constant strides and register accumulators
     a0 = a1 = a2 = 0.0
@@ -45,7 +52,7 @@ def _outputs3(c, b, y, f):
         c[3 * i + 2] += b[i] * g2
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(fastmath=_FAST)
 def _outputs(c, b, y, f):
     # any number of outputs: three at a time (register accumulators), then one at a time
     P, n_out = b.shape[0], y.shape[0]
@@ -73,7 +80,7 @@ def _outputs(c, b, y, f):
             c[i * n_out + o] += b[i] * g
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(fastmath=_FAST)
 def nlms_step(C, b, y, rate):
     """Eq. 4.9 for one basis row b (n_params,) and target y (n_out,), C (n_params, n_out),
     C-contiguous, in place."""
@@ -89,14 +96,14 @@ def nlms_step(C, b, y, rate):
         _outputs(c, b, y, rate / nn)
 
 
-@njit(cache=True)
+@njit
 def nlms_rows(C, B, Y, order, rate):
     """Eq. 4.9 over the rows B[order] (n_params each) with targets Y[order], in that order."""
     for s in order:
         nlms_step(C, B[s], Y[s], rate)
 
 
-@njit(cache=True)
+@njit
 def nlms_factors(C, F, Y, order, rate):
     """Eq. 4.9 over samples whose rows are tensor products of per-joint factors F (n, d, k),
     built one at a time: the (n, k**d) design matrix is never formed."""

@@ -24,7 +24,7 @@ def exact_control_net(robot_name: str, alpha: float, form: str) -> np.ndarray:
     return KBMLeastSquares(alpha=alpha, form=form).fit(Q, robot.fk(Q)).control_points_
 
 
-@njit(cache=True)
+@njit  # not cached: it calls the fast-math kernels of learners.online (see there)
 def _alpha_step(C, x, y, alpha, rate, F, row):
     """One δ-rule step of the alpha-form KBM, basis row and all, in one compiled call; F (d, 3)
     and row (3**d,) are scratch (allocating them would double the cost of a step)."""
