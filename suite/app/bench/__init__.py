@@ -5,19 +5,6 @@ repeats. BLAS runs with the threads it has.
 """
 from __future__ import annotations
 
-import math
-import time
-
-
-
-def best_of(fn, repeats: int = 3) -> float:
-    best = math.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
 
 def _benches() -> dict:
     from . import baselines, decomposition, kbm, lwpr, sweeps

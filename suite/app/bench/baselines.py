@@ -13,7 +13,7 @@ import warnings
 
 import numpy as np
 
-from . import best_of
+from .timing import best_of
 
 
 def bench(full: bool = False) -> None:

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from . import best_of
+from .timing import best_of
 
 
 def bench(n_samples: int = 100_000, repeats: int = 3) -> None:

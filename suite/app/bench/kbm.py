@@ -11,7 +11,7 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from . import best_of
+from .timing import best_of
 
 
 def _numpy_delta_step(C, b, y, rate):
