@@ -9,8 +9,9 @@ from threadpoolctl import threadpool_limits
 
 import robots
 from learners.kbm import KBMLeastSquares, basis
-from learners.kbm.symmetry import (KBMSymmetry, isosceles_triangles, shift_control_net,
-                                   symmetry_jacobian, symmetry_residues, triangles)
+from learners.kbm.symmetry import (EPS, PCG_MAXITER, PCG_TOL, KBMSymmetry, isosceles_triangles,
+                                   shift_control_net, symmetry_jacobian, symmetry_residues,
+                                   triangles)
 from suite.sampling import sample_extra, sample_intra
 
 D45 = math.radians(45)
@@ -233,14 +234,25 @@ def test_capacitance_is_the_dense_woodbury_matrix():
     from learners.kbm import symmetry
     obj, J, E, _, _ = normal_equations(4, 200, seed=11)
     V = obj.n_vertices
+    # symmetric, as _Woodbury makes it: the capacitance reads row v of Ginv for its column v, and
+    # an inverse from LAPACK is symmetric only to its rounding (4e-13 relative here)
     Ginv = np.linalg.inv(obj._gram())
+    Ginv = 0.5 * (Ginv + Ginv.T)
     K = symmetry._capacitance(Ginv, obj.tri, E, 1.0 / obj.w_sym)
     Jd = J.toarray()
-    oracle = np.eye(len(Jd)) / obj.w_sym + sum(
-        Jd[:, k * V:(k + 1) * V] @ Ginv @ Jd[:, k * V:(k + 1) * V].T for k in range(3))
+    blocks = [Jd[:, k * V:(k + 1) * V] for k in range(3)]
+    oracle = np.eye(len(Jd)) / obj.w_sym + sum(Jk @ Ginv @ Jk.T for Jk in blocks)
     assert K.flags.f_contiguous  # LAPACK factors it in place
+    # Both sum the same products J_k[i, a] Ginv[a, b] J_k[j, b] in another order: each is within
+    # gamma_n |J| |Ginv| |J|^T of the exact sum, entry by entry, n = 2 V + 4 the longest chain of
+    # roundings (two products of inner size V, the sum over three coordinates, the diagonal),
+    # gamma_n = n EPS / (1 - n EPS), whatever the order and the machine
+    n = 2 * V + 4
+    gamma = n * EPS / (1 - n * EPS)
+    size = np.eye(len(Jd)) / obj.w_sym + sum(np.abs(Jk) @ np.abs(Ginv) @ np.abs(Jk).T
+                                             for Jk in blocks)
     low = np.tril_indices(len(K))
-    assert np.abs(K[low] - oracle[low]).max() < 1e-12 * np.abs(oracle).max()
+    assert (np.abs(K[low] - oracle[low]) <= 2 * gamma * size[low]).all()
 
 
 @pytest.mark.parametrize("d, m", [(4, 200), (5, 600)])
@@ -248,13 +260,32 @@ def test_woodbury_solve_equals_the_dense_cholesky(d, m):
     from learners.kbm import symmetry
     obj, J, E, N, b = normal_equations(d, m, seed=12)
     eps = N[0, 0] - obj._gram()[0, 0] - obj.w_sym * (J.T @ J)[0, 0]  # the damping on N's diagonal
-    x = symmetry._Woodbury(obj._gram(), 3, obj.tri, obj.w_sym).solve(
-        J, E, b, eps, obj.w_sym * float((E * E).sum()))
+    sym_trace = obj.w_sym * float((E * E).sum())
+    wood = symmetry._Woodbury(obj._gram(), 3, obj.tri, obj.w_sym)
+    x = wood.solve(J, E, b, eps, sym_trace)
     dense = np.linalg.solve(N, b)
-    assert np.linalg.norm(N @ x - b) <= 1e-13 * np.linalg.norm(b)
-    # two backward-stable solves agree to the conditioning of N (1e7 to 1e10 here)
-    bound = 100 * np.linalg.cond(N) * np.finfo(float).eps
-    assert np.linalg.norm(x - dense) < min(bound, 1e-4) * np.linalg.norm(dense)
+    # What the solver guarantees, on any machine. Its conjugate gradients return x once their
+    # recursively updated residual is <= max(PCG_TOL |b|, EPS nu |x|), nu = |G + eps0 I|_1 +
+    # w |J|_F^2 + eps >= |N|_2: the second is the rounding level of N x. The true residual
+    # b - N x departs from the updated one by the roundings of the updates, to first order one
+    # rounding of a product with N (EPS nu |x_j|, the iterates |x_j| ~ |x|) for r_0 and for each
+    # of at most PCG_MAXITER steps; evaluating N x - b here rounds once more. Which of the two
+    # ends the loop, and how far below it the residual lands, is the machine's rounding: at
+    # d = 5 PCG_TOL |b| = 8.7e-10 is not reached, the loop stops below EPS nu |x| = 3.8e-8, at
+    # 1e-9 here and at 2.9e-8 on an AMD EPYC with OpenBLAS 0.3.31 (Haswell kernels).
+    rounding = EPS * (wood.norm_G + sym_trace + eps)
+    res_x = np.linalg.norm(N @ x - b)
+    assert res_x <= max(PCG_TOL * np.linalg.norm(b), rounding * np.linalg.norm(x)) \
+        + (PCG_MAXITER + 2) * rounding * np.linalg.norm(x)
+    # x - dense = N^-1 ((N x - b) - (N dense - b)) exactly: the two solves agree to |N^-1|_2
+    # times their residuals (as evaluated, plus one rounding of each product), i.e. to cond(N)
+    # times their backward errors. cond(N) is 2e11 and 3e13 here, so this is loose (2e-4 and
+    # 3e-2 relative; they agree to 1e-8 and 2e-6); the SVD gives sigma_min to a few EPS |N|_2.
+    sigma = np.linalg.svd(N, compute_uv=False)
+    res_d = np.linalg.norm(N @ dense - b)
+    agree = (res_x + res_d + rounding * (np.linalg.norm(x) + np.linalg.norm(dense))) \
+        / (sigma[-1] - 10 * EPS * sigma[0])
+    assert np.linalg.norm(x - dense) <= agree
 
 
 def test_woodbury_fit_follows_the_cholesky_fit():
@@ -264,7 +295,12 @@ def test_woodbury_fit_follows_the_cholesky_fit():
     a = KBMSymmetry(nu=0.5, max_iter=30, solver="cholesky").fit(Q, Y)
     b = KBMSymmetry(nu=0.5, max_iter=30, solver="woodbury").fit(Q, Y)
     assert b.solver_ == "woodbury" and b.n_dense_solves_ == 0 and a.n_dense_solves_ > 10
-    assert (np.abs(b.loss_curve_[:8] - a.loss_curve_[:8]) < 1e-6 * a.loss_curve_[:8]).all()
+    # Each step solves the normal equations N s = -g by two backward-stable solves, which agree
+    # to first order to cond(N) EPS relative, cond(N) = 1.7e12 at the start here (the losses
+    # measured agree to 1e-7 on this cell): the first steps pass that on as it is, later ones
+    # amplify it (hence the 5 % at the end)
+    agree = np.linalg.cond(normal_equations(4, 200, seed=13)[3]) * EPS
+    assert (np.abs(b.loss_curve_[:8] - a.loss_curve_[:8]) < agree * a.loss_curve_[:8]).all()
     assert abs(b.loss_curve_[-1] - a.loss_curve_[-1]) < 0.05 * a.loss_curve_[-1]
     assert KBMSymmetry(max_iter=2).fit(Q, Y).solver_ == "woodbury"  # auto, m >= 3**d
 
