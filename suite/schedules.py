@@ -25,7 +25,7 @@ import numpy as np
 import learners
 from learners import fill
 
-from .data import Data
+from .data import Data, fill_words_of
 from .metrics import error_stats
 from .table import NOT_INSTALLED
 
@@ -64,10 +64,19 @@ def require(spec: str) -> None:
 def check_learner(protocol, spec: str) -> None:
     """Refuse, before any cell runs, a learner spec that cannot run on `protocol`: a bad name,
     parameter or value (the learner's own constraints), an online protocol without
-    partial_fit, inputs or targets of another kind than the learner declares."""
+    partial_fit, inputs or targets of another kind than the learner declares, a fill word the
+    protocol's data does not measure."""
+    from .loading import load_callable
     from .protocol import UsageError
 
     parsed = learners.parse_spec(spec)
+    offered = fill_words_of(load_callable(protocol.data))
+    for key, value in parsed.params.items():
+        if fill.is_fill_word(value) and value not in offered:
+            raise UsageError(f"learner {spec!r}: {key}={value!r} stands for "
+                             f"{fill.WORDS[value].meaning}, which the data of protocol "
+                             f"{protocol.id!r} does not measure; it measures: "
+                             f"{', '.join(sorted(offered)) or 'no fill word'}")
     # parameters given as fill words (learners.fill) are checked with their stand-in values
     probe = learners.LearnerSpec(parsed.name, fill.stand_ins(parsed.params))
     learners.create(probe, validate=True)

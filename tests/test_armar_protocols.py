@@ -138,6 +138,7 @@ def test_measured_noise_fills_pooled_and_per_coordinate_e_max(rec):
     means = np.abs(rec.vision[learn] - rec.mocap[learn]).mean(axis=0)
     assert len(set(np.round(means, 6))) == 3  # the readings differ on this recording
     values = data._fills(rec, learn, means)
+    assert set(values) == data.trials.fill_words  # what the data function declares it measures
     pooled = fill(KBMPartialLeastSquares(e_max="measured-noise-max"), values)
     per = fill(KBMPartialLeastSquares(e_max="measured-noise-per-coordinate"), values)
     assert pooled.e_max == means.max()

@@ -16,7 +16,8 @@ from learners.kbm.symmetry import KBMSymmetry
 from suite.data import dynamics, kinematics
 from suite.protocol import Cell
 from suite.sampling import joint_noise, sample_intra
-from suite.schedules import check_learner
+from suite.protocol import UsageError
+from suite.schedules import check_learner, new_model
 
 D45 = math.radians(45)
 
@@ -90,6 +91,29 @@ def test_positions_fill_each_coordinate_its_own_noise():
     # pooled over the coordinates, the per-coordinate values are the cell's coord_noise_mm
     assert math.isclose(np.mean(model.e_max) * 1000.0, data.columns["coord_noise_mm"],
                         rel_tol=1e-12)
+
+
+def test_joint_range_fills_the_cells_robot_and_each_data_function_measures_what_it_declares():
+    cell = Cell("t", "suite.data.kinematics:positions", "batch",
+                "lwpr:norm_in=joint-range",
+                tuple(sorted({"robot": "dh3", "delta_deg": 45.0, "noise_deg": 2.0, "n_train": 50,
+                              "n_test": 10, "splits": ("intra",)}.items())), 0, 0)
+    data = kinematics.positions(cell)
+    assert set(data.fills) == kinematics.positions.fill_words
+    model = new_model(cell, data)
+    lo, hi = robots.load("dh3").joint_ranges.T
+    np.testing.assert_array_equal(model.norm_in, hi - lo)
+    assert all(word in learners.fill.WORDS for word in kinematics.positions.fill_words)
+
+
+def test_a_fill_word_the_data_does_not_measure_is_refused_before_any_cell():
+    import protocols
+    with pytest.raises(UsageError, match="'inbuilt-fk'.*does not measure; it measures: joint-range"):
+        check_learner(protocols.get("fig-6.3a"), "kbm-delta:init=inbuilt-fk")
+    check_learner(protocols.get("table-7.3"), "kbm-delta:init=inbuilt-fk")  # chapter 7 does
+    # a data function that declares no word measures none
+    with pytest.raises(UsageError, match="measures: no fill word"):
+        check_learner(protocols.get("fig-6.9a"), "dbm-llms:alpha=measured-noise")
 
 
 # -- kbm-symmetry: the step rule ---------------------------------------------------------------

@@ -16,7 +16,7 @@ import numpy as np
 import learners
 import robots
 from robots import armar3
-from suite.data import Data, TestSet
+from suite.data import Data, TestSet, measures
 from suite.ik import resolved_rate_ik
 from suite.metrics import euclidean_errors
 from suite.protocol import UsageError
@@ -72,6 +72,8 @@ def _prepare(p, rec, seed):
 
 # ---------------------------------------------------------------------------- data functions
 
+@measures("measured-noise", "measured-noise-max", "measured-noise-per-coordinate",
+          "inbuilt-fk", "joint-range")
 def trials(cell) -> Data:
     """The data of Tables 7.1-7.6.
 

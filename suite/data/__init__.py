@@ -18,6 +18,7 @@ from typing import Any, Callable
 import numpy as np
 
 import robots
+from learners import fill
 
 
 @dataclass
@@ -74,6 +75,23 @@ class Data:
     artifacts: dict[str, Any] = field(default_factory=dict)
     model_artifacts: Callable[[Any], dict] | None = None
     allows_misses: bool = False
+
+
+def measures(*words: str):
+    """Declare the fill words (`learners.fill`) a data function measures, the keys of the
+    `Data.fills` it returns: a learner spec that asks for another word is refused before any
+    cell runs (`suite.schedules.check_learner`). A data function without it measures none."""
+    declared = frozenset(fill.words(*words))
+
+    def mark(function):
+        function.fill_words = declared
+        return function
+    return mark
+
+
+def fill_words_of(function) -> frozenset:
+    """The fill words a data function declares it measures (`measures`)."""
+    return getattr(function, "fill_words", frozenset())
 
 
 @functools.lru_cache(maxsize=32)

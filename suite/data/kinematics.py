@@ -22,7 +22,7 @@ import numpy as np
 
 from ..metrics import euclidean_errors
 from ..sampling import SAMPLERS, grid, joint_noise, sample_intra
-from . import Data, TestSet, robot, robot_of
+from . import Data, TestSet, measures, robot, robot_of
 
 QUANTITY, UNIT = "position error", "mm"
 
@@ -30,6 +30,11 @@ QUANTITY, UNIT = "position error", "mm"
 def errors_mm(pred, truth):
     """Per-sample Euclidean position error in mm of predictions in m."""
     return euclidean_errors(pred, truth, 1000.0)
+
+
+# the fill words of `noise_fills`
+FILL_WORDS = ("measured-noise", "measured-noise-max", "measured-noise-per-coordinate",
+              "joint-range")
 
 
 def noise_fills(coord_noise_m: float, per_coordinate_m=None, body=None) -> dict:
@@ -94,6 +99,7 @@ def _data(cell, Q, Y, v_mm, coord_noise_m, per_coord_m, body, coordinate, **extr
                 fills=noise_fills(coord_noise_m, per_coord_m, body), **extra)
 
 
+@measures(*FILL_WORDS)
 def positions(cell) -> Data:
     """A batch of n_train noisy samples of Θ_intra(δ): Q uniform, Y = f(Q + e) (one coordinate
     of it with `coordinate`); noise-free tests of each split."""
@@ -107,6 +113,7 @@ def positions(cell) -> Data:
     return _data(cell, Q, Y, *noise, body, coordinate)
 
 
+@measures(*FILL_WORDS)
 def position_stream(cell) -> Data:
     """A stream of n_total noisy samples of Θ_intra(δ) from the true body (Fig. 6.8); the start
     predictor is the forward kinematics of `start_robot` (the body the learner's init models)."""
@@ -123,6 +130,7 @@ def position_stream(cell) -> Data:
 DOMINANCE = (0.5, 0.6, 0.7, 0.8, 0.9)  # posterior-weight thresholds of `mixture_surface`
 
 
+@measures(*FILL_WORDS)
 def mixture_surface(cell) -> Data:
     """Fig. 2.16: `positions` of one coordinate of a 2-DoF robot, with the measurements a
     Gaussian mixture is judged by: frac_dominated, the share of the grid where one component's
