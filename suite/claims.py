@@ -22,23 +22,55 @@ value of that column in the rows), or (op, value) with op one of <, <=, >, >=, !
 """
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
 import operator
 
 import numpy as np
 import pandas as pd
 
+from .metrics import STATS
 from .protocol import ClaimResult
-from .table import curve, noise_level, not_installed, ok_rows
+from .table import noise_level, not_installed, ok_rows
 
 _OPS = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
         "!=": operator.ne}
 
 
+# The rows a check needs the error of but that have none: ok rows whose statistics are NaN
+# (every query of their split missed, where the data allows misses; suite.schedules.evaluate).
+# `select` and `_curve` leave them out of the numbers and note them here, so that the verdict
+# on the rest can be called "not evaluable" (suite.outputs.evaluate_claims) rather than given.
+_UNMEASURED: contextvars.ContextVar = contextvars.ContextVar("unmeasured", default=None)
+
+
+@contextlib.contextmanager
+def unmeasured():
+    """Collect, while a check runs, the rows it needed an error of that was not measured: yields
+    a list of DataFrames of such rows (empty when there were none)."""
+    found: list[pd.DataFrame] = []
+    token = _UNMEASURED.set(found)
+    try:
+        yield found
+    finally:
+        _UNMEASURED.reset(token)
+
+
+def _measured(sel: pd.DataFrame, stat: str = "mean") -> pd.DataFrame:
+    """The rows of `sel` with a finite `stat`; the others are noted as needed but unmeasured."""
+    keep = pd.to_numeric(sel[stat], errors="coerce").map(math.isfinite).astype(bool)
+    found = _UNMEASURED.get()
+    if found is not None and not keep.all():
+        found.append(sel[~keep])
+    return sel[keep]
+
+
 def select(rows: pd.DataFrame, split: str | None = None, where: dict | None = None,
            finite: bool = True) -> pd.DataFrame:
-    """The ok rows of `split` (all splits if None) with finite errors that match `where`."""
-    sel = ok_rows(rows, split, finite=finite)
+    """The ok rows of `split` (all splits if None) that match `where`, with finite errors if
+    `finite` (an ok row without them is noted: the check needed it, see `unmeasured`)."""
+    sel = ok_rows(rows, split)
     for col, cond in (where or {}).items():
         if col not in sel:
             return sel.iloc[0:0]
@@ -50,7 +82,15 @@ def select(rows: pd.DataFrame, split: str | None = None, where: dict | None = No
             sel = sel[_OPS[cond[0]](sel[col], cond[1])]
         else:
             sel = sel[sel[col] == cond]
-    return sel
+    return _measured(sel) if finite else sel
+
+
+def _curve(rows: pd.DataFrame, split: str, stat: str = "mean", by: str = "n_train") -> pd.Series:
+    """`suite.table.curve` of the rows whose `stat` is measured (the others noted, `unmeasured`)."""
+    sel = ok_rows(rows, split)
+    if stat in STATS:
+        sel = _measured(sel, stat)
+    return sel.groupby(by)[stat].mean().sort_index()
 
 
 def _none(detail: str) -> ClaimResult:
@@ -68,7 +108,7 @@ def _key(k):
 def peak_at(n_peak: int, split: str = "intra", stat: str = "mean"):
     """The curve's maximum over n_train lies at n_peak."""
     def check(rows, protocol):
-        c = curve(rows, split, stat)
+        c = _curve(rows, split, stat)
         if c.empty:
             return _none(f"no {split} rows")
         argmax = int(c.idxmax())
@@ -84,8 +124,7 @@ def falls_from(n_from: int, splits=("intra", "extra"), stat: str = "mean"):
     def check(rows, protocol):
         measured, holds = {}, True
         for split in splits:
-            tail = curve(rows, split, stat)
-            tail = tail[tail.index >= n_from]
+            tail = _curve(rows[rows["n_train"] >= n_from], split, stat)
             if len(tail) < 2:
                 return _none(f"fewer than two m >= {n_from} in {split}")
             steps = np.diff(tail.to_numpy())
@@ -101,7 +140,7 @@ def no_peak(at: int, split: str = "intra", slack: float = 1.1):
     """No overfitting peak at m = at: the error there is not above the error at the smallest m
     by more than `slack`, and no step of the curve rises by more than `slack`."""
     def check(rows, protocol):
-        c = curve(rows, split)
+        c = _curve(rows, split)
         if at not in c.index:
             return _none(f"m = {at} not in the grid")
         rises = c.to_numpy()[1:] / c.to_numpy()[:-1]
@@ -114,7 +153,7 @@ def no_peak(at: int, split: str = "intra", slack: float = 1.1):
 def drops_by(n_by: int, factor: float, split: str = "test", stat: str = "mean"):
     """After n_by samples learned the error is below `factor` times the start's (n = 0)."""
     def check(rows, protocol):
-        c = curve(rows, split, stat)
+        c = _curve(rows, split, stat)
         if 0 not in c.index or c[c.index <= n_by].empty:
             return _none("no start row or no rows up to n_by")
         at = float(c[c.index <= n_by].iloc[-1])
@@ -156,7 +195,7 @@ def trend(column: str, of: str = "final", split: str = "intra", where=None):
 def mean_vs_median(split: str = "intra", rel: float = 0.05):
     """At every m, mean and median differ by more than `rel` of the median."""
     def check(rows, protocol):
-        mean, med = curve(rows, split, "mean"), curve(rows, split, "median")
+        mean, med = _curve(rows, split, "mean"), _curve(rows, split, "median")
         if mean.empty:
             return _none(f"no {split} rows")
         gap = (mean - med) / med
@@ -182,8 +221,8 @@ def vs_noise(split: str = "intra", by=("n_train",), n_from: int = 0, where=None,
     keys = [k for k in by if k != "n_train"]
 
     def check(rows, protocol):
-        base = select(rows, None, where)
-        sel = base[(base["split"] == split) & (base["n_train"] >= n_from)]
+        base = select(rows, None, where, finite=False)
+        sel = _measured(base[(base["split"] == split) & (base["n_train"] >= n_from)])
         if sel.empty:
             return _none(f"no {split} cells with m >= {n_from}")
         err = sel.groupby(by)["mean"].mean()
@@ -225,7 +264,7 @@ def level(split: str | None = "intra", stat: str = "mean", where=None, by=None, 
     below `below` and above `above` (strict). Iterative learners' iteration counts are reported
     alongside."""
     def check(rows, protocol):
-        sel = select(rows, split, where, finite=stat == "mean")
+        sel = select(rows, split, where, finite=stat in STATS)
         if sel.empty or stat not in sel:
             return _none(f"no rows of split {split} with {stat}")
         sel = sel[pd.to_numeric(sel[stat], errors="coerce").notna()]
@@ -252,7 +291,7 @@ def level(split: str | None = "intra", stat: str = "mean", where=None, by=None, 
 # -- learner vs learner ------------------------------------------------------------------------
 
 def _reduced(rows, learner, split, by, stat, where, reduce):
-    sel = select(rows[rows["learner"] == learner], split, where, finite=stat == "mean")
+    sel = select(rows[rows["learner"] == learner], split, where, finite=stat in STATS)
     if sel.empty:
         return None
     if reduce is None:
@@ -322,11 +361,11 @@ def lowest(learner: str, split: str = "intra", where=None, n_from: int | None = 
     the lowest mean error of all learners over the cells with m >= n_from (None: 3^d, d the
     rows' n_dof, where a KBM is determined by its samples); measured: error per learner."""
     def check(rows, protocol):
-        sel = select(rows, split, where)
+        sel = select(rows, split, where, finite=False)
         if sel.empty:
             return _none("no rows")
         start = n_from if n_from is not None else 3 ** int(sel["n_dof"].max())
-        sel = sel[sel["n_train"] >= start]
+        sel = _measured(sel[sel["n_train"] >= start])
         if sel.empty:
             return _none(f"no cells with m >= {start}")
         mean = sel.groupby("learner")["mean"].mean().sort_values()
@@ -386,7 +425,7 @@ def every_learner_measured(ignore_not_installed: bool = True):
     claim false unless `ignore_not_installed` is False: it is listed under
     `learners_not_installed` with the install command (once, not cell by cell)."""
     def check(rows, protocol):
-        finite = select(rows)
+        finite = ok_rows(rows, finite=True)   # a learner's unmeasured cells decide nothing here
         absent = not_installed(rows)
         missing = sorted(set(rows["learner"]) - set(finite["learner"])
                          - (set(absent) if ignore_not_installed else set()))
@@ -454,7 +493,7 @@ def rises_across(splits, stat: str = "mean", factor: float = 1.0):
     def check(rows, protocol):
         values = {}
         for split in splits:
-            sel = select(rows, split, finite=stat == "mean")
+            sel = select(rows, split, finite=stat in STATS)
             if sel.empty:
                 return _none(f"no rows of split {split}")
             values[split] = float(pd.to_numeric(sel[stat], errors="coerce").mean())
@@ -525,7 +564,7 @@ def log_samples_ratio(a: str, b: str, levels="overlap", parts: int = 2, lo: floa
     every ratio (on="every") or their median (on="median") lies in [lo, hi]. levels: the
     precision levels in the table's unit, or "overlap": 8 log-spaced levels inside both curves."""
     def check(rows, protocol):
-        ca, cb = curve(rows[rows["learner"] == a], split), curve(rows[rows["learner"] == b], split)
+        ca, cb = _curve(rows[rows["learner"] == a], split), _curve(rows[rows["learner"] == b], split)
         if len(ca) < 2 or len(cb) < 2:
             return _none(f"fewer than two sample counts of {a if len(ca) < 2 else b}")
         wanted = _levels_between(ca, cb) if isinstance(levels, str) else levels
@@ -556,7 +595,7 @@ def samples_to_match(a: str, b: str, n: float, lo: float, hi: float, split: str 
     along its last segment when n lies beyond it, and said so) and the samples learner b needs
     for that error (`samples_for`, extrapolated likewise); holds when they lie in [lo, hi]."""
     def check(rows, protocol):
-        ca, cb = curve(rows[rows["learner"] == a], split), curve(rows[rows["learner"] == b], split)
+        ca, cb = _curve(rows[rows["learner"] == a], split), _curve(rows[rows["learner"] == b], split)
         if len(ca) < 2 or len(cb) < 2:
             return _none(f"fewer than two sample counts of {a if len(ca) < 2 else b}")
         target, extrapolated = error_at(ca, n)
@@ -579,7 +618,7 @@ def lower_at_equal_samples(a: str, b: str, split: str = "intra", factor: float =
     """At every sample count of learner a inside learner b's measured range, a's mean error is
     below `factor` times b's (b's curve read off log-log between its measured points)."""
     def check(rows, protocol):
-        ca, cb = curve(rows[rows["learner"] == a], split), curve(rows[rows["learner"] == b], split)
+        ca, cb = _curve(rows[rows["learner"] == a], split), _curve(rows[rows["learner"] == b], split)
         cb = cb[cb.index > 0]
         if len(ca) < 1 or len(cb) < 2:
             return _none(f"too few sample counts of {a if len(ca) < 1 else b}")
@@ -668,9 +707,9 @@ def cell_ratio(num: dict, den: dict, stat: str = "mean", agg: str = "mean", test
     rows; holds when the ratio is below (`test="below"`) or above ("above") `factor`."""
     def side(rows, sel):
         split = sel.get("split")
-        part = select(rows, None, sel.get("where"), finite=stat == "mean")
         if split is not None:
-            part = part[part["split"].isin((split,) if isinstance(split, str) else split)]
+            rows = rows[rows["split"].isin((split,) if isinstance(split, str) else split)]
+        part = select(rows, None, sel.get("where"), finite=stat in STATS)
         values = pd.to_numeric(part[stat], errors="coerce").dropna() if stat in part else part
         return None if len(values) == 0 else float(getattr(values, agg)())
 

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from . import io
+from .claims import unmeasured
 from .protocol import Protocol
 from .table import ok_rows, unit_of
 
@@ -40,7 +41,8 @@ def evaluate_claims(protocol: Protocol, table: pd.DataFrame) -> list[dict]:
             bad = rows[rows["status"].isin(["error", "invalid", "timeout", "out-of-memory",
                                             "crashed"])]
             try:
-                res = claim.check(rows, protocol)
+                with unmeasured() as needed:
+                    res = claim.check(rows, protocol)
                 entry.update(measured=_plain(res.measured),
                              reproduced=None if res.holds is None else bool(res.holds),
                              detail=res.detail)
@@ -49,11 +51,34 @@ def evaluate_claims(protocol: Protocol, table: pd.DataFrame) -> list[dict]:
                     entry.update(reproduced=None, detail=(
                         f"not evaluable: {len(bad)} of {len(rows)} rows failed or gave "
                         f"non-finite predictions ({', '.join(sorted(set(bad['status'])))})"))
+                elif needed and res.holds is not None:
+                    # the same for cells measured without an error (every query missed)
+                    entry.update(reproduced=None, detail=_unmeasured(needed, protocol))
             except Exception as exc:  # a claim that cannot be evaluated says so
                 entry.update(measured=None, reproduced=None,
                              detail=f"not evaluable: {type(exc).__name__}: {exc}")
             out.append(entry)
     return out
+
+
+def _unmeasured(needed: list, protocol: Protocol) -> str:
+    """Why a verdict is not evaluable: the cells it needs an error of have none (their rows
+    say why, e.g. every query of the split missed)."""
+    rows = pd.concat(needed)
+    rows = rows[~rows.index.duplicated()]
+    keys = [k for sc in protocol.scales.values()
+            for k in (*sc.grid, *(k for v in sc.variants for k in v)) if k != "learner"]
+    keys = [k for k in dict.fromkeys(keys) if k in rows and k != "splits"]
+    named = []
+    for r in rows.head(3).to_dict("records"):
+        where = ", ".join(f"{k}={r[k]}" for k in keys
+                          if not (r[k] is None or isinstance(r[k], float) and math.isnan(r[k])))
+        named.append(f"{r['learner']} on {r['split']}" + (f" ({where})" if where else ""))
+    more = f" and {len(rows) - 3} more" if len(rows) > 3 else ""
+    reason = next((e for e in rows["error"] if isinstance(e, str) and e), "") \
+        if "error" in rows else ""
+    return (f"not evaluable: {len(rows)} row(s) it needs have no error"
+            + (f" ({reason})" if reason else "") + f": {'; '.join(named)}{more}")
 
 
 def save_figure(fig, stem) -> None:
@@ -86,7 +111,7 @@ def key_table(table: pd.DataFrame, index=("n_train",)) -> str:
     unit = unit_of(sel)
     g = sel.groupby(["learner", "split", *index])
     agg = pd.DataFrame({"mean": g["mean"].mean(), "median": g["median"].mean(),
-                        "std": g["std"].mean(), "reps": g["mean"].size()}).reset_index()
+                        "std": g["std"].mean(), "reps": g["mean"].count()}).reset_index()
     lines = ["| learner | split | " + " | ".join(index) + f" | mean ({unit}) | median ({unit}) | "
              f"std ({unit}) | reps |",
              "|---|---|" + "---:|" * len(index) + "---:|---:|---:|---:|"]

@@ -329,15 +329,28 @@ FAILED = {"error", "invalid", "timeout", "out-of-memory", "crashed"}
 
 
 def _tally(cells, done) -> tuple[int, int, list[str]]:
-    """(failed, skipped, failures): how many cells failed and were skipped, and a line per
-    failed cell (what it was, its status and the first line of its error)."""
-    statuses = [{r["status"] for r in rows} for rows, _ in done]
+    """(failed, skipped, failures): how many cells failed (a row of theirs has a FAILED status)
+    and were skipped, and a line per failed cell (`failure`). Any mix of statuses in a cell is
+    counted by its rows' statuses, whichever row comes first."""
+    statuses = [{r.get("status") for r in rows} for rows, _ in done]
     failed = sum(1 for s in statuses if s & FAILED)
     skipped = sum(1 for s in statuses if "skipped" in s)
-    failures = [f"{c.describe()}: {rows[0]['status']}: {str(rows[0].get('error', '')).splitlines()[0]}"
-                for c, (rows, _) in zip(cells, done)
-                if rows and {r["status"] for r in rows} & FAILED]
+    failures = [line for c, (rows, _) in zip(cells, done) if (line := failure(c, rows))]
     return failed, skipped, failures
+
+
+def failure(cell: Cell, rows: list[dict]) -> str:
+    """What a failed cell was, the splits that failed, their status and the first line of the
+    first failed row's message; "" when no row failed (a cell's other rows may be ok)."""
+    bad = [r for r in rows if r.get("status") in FAILED]
+    if not bad:
+        return ""
+    first = bad[0]
+    message = first.get("error")
+    lines = message.strip().splitlines() if isinstance(message, str) else []
+    splits = [str(r["split"]) for r in bad if r.get("split") not in (None, "")]
+    where = f" (split {', '.join(dict.fromkeys(splits))})" if splits and len(bad) < len(rows) else ""
+    return f"{cell.describe()}: {first['status']}{where}" + (f": {lines[0]}" if lines else "")
 
 
 def finish(plan: Plan, done: list, cached: int, start: float, cell_s: float) -> RunResult:

@@ -27,7 +27,7 @@ from learners import fill
 
 from .data import Data, fill_words_of
 from .metrics import error_stats
-from .table import NOT_INSTALLED
+from .table import NOT_INSTALLED, NOTHING_ANSWERED
 
 SCHEDULES = ("batch", "online")
 
@@ -107,7 +107,11 @@ def model_columns(model, data: Data, n_seen: int) -> dict:
 
 
 def evaluate(predict, data: Data, record: bool):
-    """(per split: stats, predict_s) and, when recording, the arrays of each split."""
+    """(per split: stats, predict_s, verdict) and, when recording, the arrays of each split. The
+    verdict: "ok"; "invalid" for non-finite predictions; where the data allows misses (a NaN is
+    a query the learner leaves unanswered, `Data.allows_misses`) NaN predictions are ok, and a
+    split without one answered query is "missed": measured too (a miss rate of 100 %), without
+    error statistics. An inf is never a miss."""
     out, arrays = {}, {}
     for split, test in data.tests.items():
         t0 = time.perf_counter()
@@ -117,20 +121,31 @@ def evaluate(predict, data: Data, record: bool):
             P = P.reshape(test.truth.shape)  # (n, 1) for one output, or a flat (n * k,)
         err = data.errors(P, test.truth)
         finite = np.isfinite(P)
-        valid = finite.all() or (data.allows_misses and finite.any())
-        out[split] = (error_stats(err), predict_s, bool(valid))
+        if finite.all():
+            verdict = "ok"
+        elif not data.allows_misses or np.isinf(P).any():
+            verdict = "invalid"
+        else:
+            answered = finite.reshape(len(P), -1).all(axis=1)
+            verdict = "ok" if answered.any() else "missed"
+        out[split] = (error_stats(err), predict_s, verdict)
         if record:
             arrays[split] = {"X": test.X, "truth": test.truth, "pred": P, "err": err}
     return out, arrays
 
 
+VERDICTS = {"ok": {},
+            "invalid": {"status": "invalid", "error": "non-finite predictions (NaN or inf)"},
+            # status ok: a measurement; the message says why its statistics are NaN
+            "missed": {"error": f"{NOTHING_ANSWERED}: every prediction of this split is NaN "
+                                "(a miss rate of 100 %), so no error statistics"}}
+
+
 def _rows(data: Data, evaluated: dict, n_seen: int, fit_s: float, columns: dict) -> list[dict]:
     return [{"split": split, "n_train": n_seen, "quantity": data.quantity, "unit": data.unit,
              **stats, "noise": data.noise, "range": data.range, "fit_s": fit_s,
-             "predict_s": predict_s, **columns, **data.columns,
-             **({} if finite else {"status": "invalid",
-                                   "error": "non-finite predictions (NaN or inf)"})}
-            for split, (stats, predict_s, finite) in evaluated.items()]
+             "predict_s": predict_s, **columns, **data.columns, **VERDICTS[verdict]}
+            for split, (stats, predict_s, verdict) in evaluated.items()]
 
 
 def new_model(cell, data: Data):

@@ -22,6 +22,9 @@ STATS_AND_NOISE = (*STATS, "noise", "range")
 STATUSES = ("ok", "error", "invalid", "timeout", "out-of-memory", "crashed", "skipped")
 # how the reason of a cell skipped for a missing optional package begins (suite.schedules.require)
 NOT_INSTALLED = "optional package not installed"
+# how the message of an ok row without error statistics begins: every query of its split missed
+# (a data that allows misses, suite.schedules.evaluate)
+NOTHING_ANSWERED = "no query answered"
 
 
 def tidy(rows: list[dict]) -> pd.DataFrame:

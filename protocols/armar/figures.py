@@ -8,6 +8,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Line3DCollection  # noqa: E402
 
 from suite.table import ok_rows  # noqa: E402
@@ -49,8 +50,9 @@ def sensor_bars(table, *, title=""):
 def matrix_bars(table, learners, *, labels=None, thesis=None, fk=None, stat="mean", title=""):
     """One panel per test trial: bars of `stat` per learner and training trial (T_L^1..3), the
     thesis's value of the same cell as a black tick (`thesis`: learner -> THESIS table key), the
-    inbuilt FK's error as a dashed line (`fk`: its learner spec). Fig. 7.1 is this over every
-    table's learner."""
+    inbuilt FK's error as a dashed line (`fk`: its learner spec). A cell measured without an
+    error (LWPR missing every query of the trial) is a cross on the axis with its miss rate;
+    a cell that did not run is a gap. Fig. 7.1 is this over every table's learner."""
     ok = ok_rows(table)
     labels = labels or {}
     thesis = thesis or {}
@@ -58,14 +60,26 @@ def matrix_bars(table, learners, *, labels=None, thesis=None, fk=None, stat="mea
     fig, axes = plt.subplots(1, len(splits), figsize=(4.2 * len(splits) + 1.5, 4.2),
                              sharey=True, squeeze=False)
     width = 0.8 / max(1, len(learners))
+    missed = False
     for ax, split in zip(axes[0], splits):
         for li, learner in enumerate(learners):
             rows = ok[(ok["learner"] == learner) & (ok["split"] == split)]
-            got = [float(rows[rows["train_trial"] == k][stat].mean()) if len(rows) else np.nan
-                   for k in (1, 2, 3)]
+            cells = [rows[rows["train_trial"] == k] for k in (1, 2, 3)]
+            got = [float(c[stat].mean()) if len(c) else np.nan for c in cells]
             x = np.arange(3) + (li - (len(learners) - 1) / 2) * width
             ax.bar(x, got, width * 0.95, color=f"C{li}",
                    label=labels.get(learner, learner) if split == splits[0] else None)
+            for xk, cell, value in zip(x, cells, got):
+                if len(cell) and not np.isfinite(value):
+                    miss = cell.get(f"miss_pct_{split}")
+                    text = f"{float(miss.mean()):.0f} % missed" if miss is not None \
+                        and np.isfinite(miss.mean()) else "no error"
+                    base = ax.get_xaxis_transform()   # x in data, y in axes fraction
+                    ax.plot(xk, 0.0, "x", color=f"C{li}", ms=8, mew=2, transform=base,
+                            clip_on=False)
+                    missed = True
+                    ax.text(xk, 0.04, text, rotation=90, ha="center", va="bottom", fontsize=7,
+                            color=f"C{li}", transform=base)
             key = thesis.get(learner)
             ref = THESIS.get(key, {}).get(split, {}).get(stat) if key else None
             if ref is not None:
@@ -82,6 +96,9 @@ def matrix_bars(table, learners, *, labels=None, thesis=None, fk=None, stat="mea
         ax.grid(True, axis="y", alpha=0.3)
     axes[0][0].set_ylabel(f"{stat} position error (mm)")
     handles, names = axes[0][0].get_legend_handles_labels()
+    if missed:
+        handles.append(Line2D([], [], ls="", marker="x", color="0.3", ms=8, mew=2))
+        names.append("every query missed: no error (miss rate)")
     axes[0][-1].legend(handles, names, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if title:
         fig.suptitle(title, fontsize=10)
