@@ -564,7 +564,7 @@ def log_samples_ratio(a: str, b: str, levels="overlap", parts: int = 2, lo: floa
     every ratio (on="every") or their median (on="median") lies in [lo, hi]. levels: the
     precision levels in the table's unit, or "overlap": 8 log-spaced levels inside both curves."""
     def check(rows, protocol):
-        ca, cb = _curve(rows[rows["learner"] == a], split), _curve(rows[rows["learner"] == b], split)
+        ca, cb = (_curve(rows[rows["learner"] == name], split) for name in (a, b))
         if len(ca) < 2 or len(cb) < 2:
             return _none(f"fewer than two sample counts of {a if len(ca) < 2 else b}")
         wanted = _levels_between(ca, cb) if isinstance(levels, str) else levels
@@ -595,7 +595,7 @@ def samples_to_match(a: str, b: str, n: float, lo: float, hi: float, split: str 
     along its last segment when n lies beyond it, and said so) and the samples learner b needs
     for that error (`samples_for`, extrapolated likewise); holds when they lie in [lo, hi]."""
     def check(rows, protocol):
-        ca, cb = _curve(rows[rows["learner"] == a], split), _curve(rows[rows["learner"] == b], split)
+        ca, cb = (_curve(rows[rows["learner"] == name], split) for name in (a, b))
         if len(ca) < 2 or len(cb) < 2:
             return _none(f"fewer than two sample counts of {a if len(ca) < 2 else b}")
         target, extrapolated = error_at(ca, n)
@@ -618,7 +618,7 @@ def lower_at_equal_samples(a: str, b: str, split: str = "intra", factor: float =
     """At every sample count of learner a inside learner b's measured range, a's mean error is
     below `factor` times b's (b's curve read off log-log between its measured points)."""
     def check(rows, protocol):
-        ca, cb = _curve(rows[rows["learner"] == a], split), _curve(rows[rows["learner"] == b], split)
+        ca, cb = (_curve(rows[rows["learner"] == name], split) for name in (a, b))
         cb = cb[cb.index > 0]
         if len(ca) < 1 or len(cb) < 2:
             return _none(f"too few sample counts of {a if len(ca) < 1 else b}")

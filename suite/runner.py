@@ -348,8 +348,8 @@ def failure(cell: Cell, rows: list[dict]) -> str:
     first = bad[0]
     message = first.get("error")
     lines = message.strip().splitlines() if isinstance(message, str) else []
-    splits = [str(r["split"]) for r in bad if r.get("split") not in (None, "")]
-    where = f" (split {', '.join(dict.fromkeys(splits))})" if splits and len(bad) < len(rows) else ""
+    splits = dict.fromkeys(str(r["split"]) for r in bad if r.get("split") not in (None, ""))
+    where = f" (split {', '.join(splits)})" if splits and len(bad) < len(rows) else ""
     return f"{cell.describe()}: {first['status']}{where}" + (f": {lines[0]}" if lines else "")
 
 
