@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import difflib
 import os
 import platform
 import queue
@@ -32,7 +33,7 @@ from pathlib import Path
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from . import __version__, cluster, io, outputs, pool, schedules
+from . import __version__, cluster, data, io, outputs, pool, schedules
 from .loading import load_callable
 from .protocol import Cell, Protocol, UsageError
 from .table import tidy
@@ -277,7 +278,9 @@ def prepare(protocol: Protocol, scale: str = "full", out_dir: str | Path = "resu
     refuses) raises UsageError here, the one place these are checked, so a caller that prepares
     every protocol first refuses it before any cell runs; the messages name the command line's
     options. Limits: the command line's, else the protocol's, else the harness's defaults."""
-    cells = protocol.cells(scale, seed, learners, overrides)  # refuses a scale it does not have
+    if scale in protocol.scales:   # else `cells` names the scales it has
+        check_overrides(protocol, scale, overrides)
+    cells = protocol.cells(scale, seed, learners, overrides)
     for spec in dict.fromkeys(map(str, learners or protocol.own_learners(scale))):
         schedules.check_learner(protocol, spec)
     if not isinstance(jobs, int) or jobs < 1:
@@ -300,6 +303,62 @@ def prepare(protocol: Protocol, scale: str = "full", out_dir: str | Path = "resu
     return Plan(protocol, scale, out_dir, jobs, seed, learners, overrides, command, record, cells,
                 cell_timeout_s or protocol.cell_timeout_s or CELL_TIMEOUT_S,
                 cell_memory_gb or protocol.cell_memory_gb or CELL_MEMORY_GB)
+
+
+def settable(protocol: Protocol, scale: str) -> list[str]:
+    """The parameters that `--set` (`overrides`) may give `protocol` at `scale`: the keys of its
+    grid, fixed parameters and variants there, the options of its schedule
+    (`schedules.OPTIONS`) and the optional parameters its data function reads (`data.reads`;
+    `data.DATA_PATH` among them when it reads a recording file, `--data`)."""
+    sc = protocol.scales[scale]
+    keys = {*sc.grid, *protocol.params_at(scale), *(k for v in sc.variants for k in v),
+            *schedules.OPTIONS.get(protocol.schedule, ()),
+            *data.parameters_of(load_callable(protocol.data))}
+    return sorted(keys - {"learner"})   # a variant's learner is a learner, not a parameter
+
+
+def reads_recording(protocol: Protocol) -> bool:
+    """Whether the protocol's data function reads a recording file (`--data`)."""
+    return data.DATA_PATH in data.parameters_of(load_callable(protocol.data))
+
+
+def check_overrides(protocol: Protocol, scale: str, overrides: dict | None) -> None:
+    """Refuse (UsageError) a parameter the protocol does not have at `scale` (`settable`): it
+    would be carried by every cell and read by nothing, a silent no-op."""
+    valid = settable(protocol, scale)
+    unknown = [k for k in overrides or {} if k not in valid]
+    if not unknown:
+        return
+    if data.DATA_PATH in unknown:
+        raise UsageError(f"--data: protocol {protocol.id!r} reads no recording file (its data "
+                         f"function {protocol.data} takes no {data.DATA_PATH})")
+    near = {k: difflib.get_close_matches(k, valid, 1) for k in unknown}
+    hints = "".join(f" ({k}: did you mean {m[0]!r}?)" for k, m in near.items() if m)
+    raise UsageError(f"--set {', '.join(unknown)}: protocol {protocol.id!r} has no parameter"
+                     f"{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))} at "
+                     f"scale {scale!r}{hints}; it has: {', '.join(valid)}")
+
+
+def shares(protocols: list[Protocol], scale: str, overrides: dict | None) -> list[dict]:
+    """For a run of several protocols (`bodyschema run all --set ...`): each protocol's share of
+    `overrides`, the parameters it has at `scale` (all of them for a protocol without that
+    scale, which `prepare` refuses); a parameter that none of them has is refused here
+    (UsageError naming the parameters they have)."""
+    if not overrides:
+        return [overrides] * len(protocols)
+    if data.DATA_PATH in overrides:   # a recording for some of them only: a mixed run
+        for p in protocols:
+            if scale in p.scales:
+                check_overrides(p, scale, {data.DATA_PATH: overrides[data.DATA_PATH]})
+    have = {p.id: set(settable(p, scale)) for p in protocols if scale in p.scales}
+    unknown = [k for k in overrides if not any(k in keys for keys in have.values())]
+    if unknown:
+        valid = sorted(set().union(*have.values()))
+        raise UsageError(f"--set {', '.join(unknown)}: no protocol of the run has "
+                         f"{'these parameters' if len(unknown) > 1 else 'this parameter'} at "
+                         f"scale {scale!r}; they have: {', '.join(valid)}")
+    return [{k: v for k, v in overrides.items() if p.id not in have or k in have[p.id]}
+            for p in protocols]
 
 
 def run(protocol: Protocol, scale: str = "full", out_dir: str | Path = "results", jobs: int = 1,

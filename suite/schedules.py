@@ -30,6 +30,9 @@ from .metrics import error_stats
 from .table import NOT_INSTALLED, NOTHING_ANSWERED
 
 SCHEDULES = ("batch", "online")
+# the parameters each schedule reads, which every protocol of it may set (`--set`)
+OPTIONS = {"batch": ("time_budget_s", "probe_n"),
+           "online": ("batch_size", "checkpoints", "n_checkpoints")}
 
 
 class Skipped(Exception):

@@ -10,8 +10,11 @@ import pandas as pd
 import pytest
 
 import learners
+import protocols
 import robots
+from suite import runner
 from suite.app import cli
+from suite.protocol import UsageError
 
 
 def run(*argv):
@@ -171,3 +174,99 @@ def test_decomposition_specs_are_checked_before_any_cell(tmp_path, capsys):
     # nu outside (0, 1), and an inner learner without partial_fit on an online protocol
     assert run("fig-6.16", "--out", str(tmp_path), "--learner", "decomposition:nu=1.5") == 2
     assert "nu" in capsys.readouterr().err
+
+
+# -- strictness where promised: --data on a protocol that reads no file, unknown --set keys ------
+
+READERS = ("fig-7.1, fig-7.3, fig-7.4, table-7.1, table-7.2, table-7.3, table-7.4, table-7.5, "
+           "table-7.6")
+
+
+@pytest.mark.parametrize("pid", ["fig-6.3a", "fig-7.5"])   # fig-7.5 computes its own trial
+def test_data_on_a_protocol_that_reads_no_file_exits_2_naming_those_that_do(pid, tmp_path,
+                                                                              capsys):
+    rec = tmp_path / "rec.csv"
+    rec.write_text("trial,time\n")
+    assert run(pid, "--out", str(tmp_path / "out"), "--data", str(rec)) == 2
+    err = capsys.readouterr().err
+    assert f"--data: protocol {pid!r} reads no recording file" in err
+    assert f"the protocols that read one (run each on its own): {READERS}" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_data_on_all_exits_2_naming_the_protocols_that_read_files(tmp_path, capsys):
+    rec = tmp_path / "rec.csv"
+    rec.write_text("trial,time\n")
+    assert run("all", "--out", str(tmp_path / "out"), "--data", str(rec)) == 2
+    err = capsys.readouterr().err
+    assert "of the protocols of 'all' read no recording file" in err and READERS in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_recording_parameter_through_the_api_is_refused_where_no_file_is_read(tmp_path):
+    with pytest.raises(UsageError, match="--data: protocol 'fig-6.3a' reads no recording file"):
+        runner.prepare(protocols.get("fig-6.3a"), "smoke", tmp_path,
+                       overrides={"data_path": str(tmp_path / "rec.csv")})
+
+
+@pytest.mark.parametrize("settings,match", [
+    (["foo=1"], "--set foo: protocol 'fig-6.3a' has no parameter 'foo' at scale 'smoke'; it has: "
+                "coordinate, delta_deg, joint_offsets_deg, n_grid, n_test, n_train, noise_deg, "
+                "probe_n, robot, splits, time_budget_s, tool_mm"),
+    (["n_tset=5", "bar=2"], "--set n_tset, bar: protocol 'fig-6.3a' has no parameters 'n_tset', "
+                            "'bar' at scale 'smoke' (n_tset: did you mean 'n_test'?)"),
+    (["n_learn=500"], "has no parameter 'n_learn'"),       # chapter 7's, not this protocol's
+])
+def test_an_unknown_set_key_exits_2_naming_the_valid_ones(settings, match, tmp_path, capsys):
+    args = [a for s in settings for a in ("--set", s)]
+    assert run("fig-6.3a", "--out", str(tmp_path), *args) == 2
+    assert match in capsys.readouterr().err
+    assert not (tmp_path / "fig-6.3a").exists()
+
+
+def test_set_keys_are_the_grid_fixed_variants_schedule_options_and_data_declared_ones():
+    # the δ-rule's table at full scale: max_eval and n_learn only in its smoke scale's fixed
+    # parameters, but its data function reads them (and the recording, and the surrogate's)
+    keys = runner.settable(protocols.get("table-7.4"), "full")
+    for key in ("train_trial", "splits", "robot", "max_eval", "n_learn", "data_path",
+                "pixel_noise_px", "time_budget_s", "probe_n"):
+        assert key in keys, key
+    assert "learner" not in keys and "batch_size" not in keys      # a batch protocol
+    online = runner.settable(protocols.get("fig-6.8"), "smoke")
+    assert {"batch_size", "checkpoints", "n_checkpoints", "start_robot"} <= set(online)
+    assert "data_path" not in runner.settable(protocols.get("fig-7.5"), "smoke")
+
+
+def test_run_all_gives_each_protocol_the_set_keys_it_has_and_refuses_one_none_has(
+        tmp_path, capsys, monkeypatch):
+    chosen = [protocols.get(pid) for pid in ("fig-6.3a", "fig-6.11", "table-7.2")]
+    own = runner.shares(chosen, "smoke", {"n_test": 50, "max_eval": 100})
+    assert own == [{"n_test": 50}, {"n_test": 50}, {"max_eval": 100}]
+    monkeypatch.setattr(protocols, "available", lambda: {p.id: p for p in chosen})
+    assert run("all", "--out", str(tmp_path), "--no-cache", "--set", "nosuch=1") == 2
+    err = capsys.readouterr().err
+    assert "--set nosuch: no protocol of the run has this parameter at scale 'smoke'" in err
+    assert not tmp_path.exists() or not list(tmp_path.iterdir())
+
+
+def test_every_parameter_a_data_function_declares_is_read_by_its_module():
+    """A declared parameter (suite.data.reads) that its data's code never names would let
+    `--set` accept a no-op: each one is a string in the module of the data function, in
+    suite.data (the true body, the state box), or a parameter of chapter 7's surrogate."""
+    import inspect
+    from pathlib import Path
+
+    import suite.data
+    from protocols.armar.sensors import SURROGATE
+    from suite.data import dynamics, parameters_of
+    from suite.loading import load_callable
+
+    shared = "".join(Path(inspect.getfile(m)).read_text() for m in (suite.data, dynamics))
+    seen = 0
+    for pid, proto in protocols.available().items():
+        function = load_callable(proto.data)
+        source = Path(inspect.getfile(function)).read_text() + shared
+        for key in parameters_of(function):
+            seen += 1
+            assert f'"{key}"' in source or key in SURROGATE, (pid, key)
+    assert seen > 50

@@ -16,7 +16,7 @@ import numpy as np
 import learners
 import robots
 from robots import armar3
-from suite.data import Data, TestSet, measures
+from suite.data import DATA_PATH, Data, TestSet, measures, reads
 from suite.ik import resolved_rate_ik
 from suite.metrics import euclidean_errors
 from suite.protocol import UsageError
@@ -74,6 +74,8 @@ def _prepare(p, rec, seed):
 
 @measures("measured-noise", "measured-noise-max", "measured-noise-per-coordinate",
           "inbuilt-fk", "joint-range")
+@reads(DATA_PATH, "n_learn", "max_eval", "lwpr_init", "lwpr_init_every", "describe",
+       "overview_samples", "excerpt", *SURROGATE)
 def trials(cell) -> Data:
     """The data of Tables 7.1-7.6.
 
@@ -260,6 +262,7 @@ class MarkerModel:
         return out
 
 
+@reads("trial", "start_s", "length_s", "every", "ik_iter", *SURROGATE)  # no recording file
 def joint_validation(cell) -> Data:
     """Fig. 7.5: the encoders' readings against joint angles that IK reconstructs from the
     motion-capture markers of the arm's links (l. 2975-2977). The real arm carries the markers

@@ -38,7 +38,7 @@ from learners.decomposition import Decomposition, independent_exploration, part_
 from learners.kbm.pose import pose_targets
 from robots.dh import THESIS_CHAINS, build_dh_spec, thesis_chain
 
-from suite.data import Data, TestSet
+from suite.data import Data, TestSet, reads
 from suite.data.kinematics import errors_mm
 from suite.sampling import sample_intra
 
@@ -196,6 +196,11 @@ def _lattice(k: int, delta: float, n_dof: int) -> np.ndarray:
     return g[idx]
 
 
+# the optional parameters of `body_of` and `network_of`
+LAYOUT = ("link_mm", "joint_offsets_deg", "tool_mm", "network", "split", "parts")
+
+
+@reads(*LAYOUT)
 def lattice(cell) -> Data:
     """Fig. 6.11-6.13, Table 6.1: the robot moved over a regular lattice of k nodes per joint
     over [-δ, δ]: one network observes the k^d lattice points (positions); a decomposition the
@@ -222,6 +227,7 @@ def lattice(cell) -> Data:
                 model_artifacts=partial_chains(tests))
 
 
+@reads(*LAYOUT, "max_gaussians")
 def random_poses(cell) -> Data:
     """Fig. 6.14: as `lattice`, but the same numbers of samples drawn uniformly from Θ_intra(δ)
     (k^d for one network; k^l per part with the other joints at the reference θ~ = 0, plus the
@@ -255,6 +261,7 @@ def random_poses(cell) -> Data:
                 columns=cols, prepare=prepare, model_artifacts=partial_chains(tests))
 
 
+@reads(*LAYOUT)
 def pose_stream(cell) -> Data:
     """Fig. 6.15-6.17: a stream of n_total noise-free samples of Θ_intra(δ) from the deformed
     arm (tool_mm, joint_offsets_deg), poses for a decomposition, positions for one network; the

@@ -28,7 +28,7 @@ from learners.kbm.geometry import (derivative_frames, isosceles_residues, kbm_ev
 from learners.kbm.init import linear_control_net
 from learners.kbm.pose import orthonormalize, pose_targets
 from learners.kbm.symmetry import triangles
-from suite.data import Data, TestSet, robot
+from suite.data import Data, TestSet, parameters_of, reads, robot
 from suite.data.dynamics import state_box
 from suite.data.kinematics import UNIT, errors_mm
 from suite.sampling import grid, sample_extra, sample_intra
@@ -138,6 +138,7 @@ def planarity_mm(X) -> float:
     return float(np.abs(Xc @ normal).max() * 1000.0)
 
 
+@reads("n_train")   # `_exact_batch`'s, with a default
 def quartic_path(cell) -> Data:
     """An exact KBM of dh2 and two linear joint paths through 0: the diagonal θ = s (1, 1)
     ('path') and one joint alone θ = s (1, 0) ('axis'), s over ±path_deg. Measured on the model:
@@ -172,6 +173,7 @@ def quartic_path(cell) -> Data:
 
 # -- Fig. 3.9: control nets for 2, 3 and 5 DoF -----------------------------------------------
 
+@reads("n_train", "chain_seed", "tool_mm")   # and `body_of`'s
 def control_nets(cell) -> Data:
     """An exact KBM of a random chain of chain_dof joints (2 * 3**d samples of Θ(δ)); measured
     on the model: n_vertices (its control points) and vertices_ratio = n_vertices / 3**d (Eq.
@@ -231,6 +233,7 @@ def hull_volume(vertices) -> float:
     return float(ConvexHull(vertices).volume)
 
 
+@reads("n_train")
 def subdivision(cell) -> Data:
     """An exact KBM of dh2 over Θ(α), its net split into pieces² sub-nets over equal sub-boxes of
     [-α, α]². Measured on the model, over an n_grid² grid in each sub-box: subdiv_dev_mm (largest
@@ -383,6 +386,7 @@ def coriolis_component(predict, Q, i: int, j: int, out: int) -> np.ndarray:
     return t[0] - t[1] - t[2] + t[3]
 
 
+@reads(*parameters_of(state_box))
 def coriolis(cell) -> Data:
     """The dynamic KBM (`dbm-llms`) of the 4-DoF PUMA-560 from noise-free samples of the state
     box (`suite.data.dynamics.state_box`); the figure's surface is the coefficient of θ̇1 θ̇2 in
@@ -513,6 +517,7 @@ def linear_init(cell) -> Data:
 
 # -- Fig. 4.6: the isosceles triangles of a 3-DoF net ----------------------------------------
 
+@reads("n_train", "chain_seed", "tool_mm")
 def isosceles(cell) -> Data:
     """An exact KBM of a random 3-DoF chain ('an arbitrary kinematics with three degrees of
     freedom'). Measured on the model: n_triangles (d 3^(d-1)), n_isosceles, the triangles whose

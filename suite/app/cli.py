@@ -68,6 +68,13 @@ def cmd_run(args) -> int:
         protocols.get(args.protocol)]
     overrides = parse_overrides(args.overrides or [])
     if args.data:
+        readers = [pid for pid, p in protocols.available().items() if runner.reads_recording(p)]
+        none = [p.id for p in targets if p.id not in readers]
+        if none:
+            which = (f"{len(none)} of the protocols of 'all' read" if args.protocol == "all"
+                     else f"protocol {none[0]!r} reads")
+            raise UsageError(f"--data: {which} no recording file; the protocols that read one "
+                             f"(run each on its own): {', '.join(readers)}")
         if not Path(args.data).exists():
             raise UsageError(f"--data {args.data}: no such file or folder")
         overrides["data_path"] = str(Path(args.data).resolve())
@@ -79,7 +86,10 @@ def cmd_run(args) -> int:
                   command="bodyschema " + " ".join(sys.argv[1:]))
     # runner.prepare checks every input (scale, learners, seed, jobs, limits, output folder, the
     # protocol's parameters); every protocol is prepared before any cell runs
-    plans = [runner.prepare(proto, **common) for proto in targets]
+    # `all`: each protocol gets the --set parameters it has (a parameter none has is refused)
+    own = runner.shares(targets, args.scale, overrides) if len(targets) > 1 else [overrides]
+    plans = [runner.prepare(proto, **{**common, "overrides": mine or None})
+             for proto, mine in zip(targets, own)]
     if args.scheduler:
         try:
             import distributed  # noqa: F401

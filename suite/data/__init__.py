@@ -94,6 +94,28 @@ def fill_words_of(function) -> frozenset:
     return getattr(function, "fill_words", frozenset())
 
 
+DATA_PATH = "data_path"  # the parameter of a recording file (`bodyschema run --data PATH`)
+
+
+def reads(*params: str):
+    """Declare the cell parameters a data function reads that its protocols need not give (it
+    has defaults for them, e.g. chapter 7's n_learn, or reads them only when given): `--set`
+    may give these beside the keys of a protocol's grid, fixed parameters and variants, and
+    refuses any other (suite.runner.prepare). DATA_PATH among them says it reads a recording
+    file (`--data`); a data function without it takes none."""
+    declared = frozenset(params)
+
+    def mark(function):
+        function.parameters = declared
+        return function
+    return mark
+
+
+def parameters_of(function) -> frozenset:
+    """The optional cell parameters a data function declares it reads (`reads`)."""
+    return getattr(function, "parameters", frozenset())
+
+
 @functools.lru_cache(maxsize=32)
 def robot(name: str, tool_mm: float = 0.0, joint_offsets_deg: tuple = (),
           tool_mass_kg: float = 0.0) -> robots.Robot:

@@ -19,7 +19,7 @@ from robots.puma import load_params
 from ..ik import resolved_rate_ik
 from ..metrics import euclidean_errors
 from ..sampling import sample_box
-from . import Data, TestSet, robot
+from . import Data, TestSet, reads, robot
 
 QUANTITY, UNIT = "torque error", "N·m"
 
@@ -69,6 +69,10 @@ def sample_box_one_out(rng: np.random.Generator, n: int, d: int, delta: float, q
     return X[:, :d], X[:, d:2 * d], X[:, 2 * d:]
 
 
+STATE_BOX = ("delta_deg", "qd_max", "qdd_max")  # `_box`'s parameters, with defaults
+
+
+@reads(*STATE_BOX, "noise_pct", "extra_delta_deg")
 def state_box(cell) -> Data:
     """Batch learning of the inverse dynamics (Figs. 6.9a, 6.9b): m samples X = (θ, θ̇, θ̈) of the
     training box with noisy torques τ = f(X) + N(0, noise_pct % of each joint's torque range);
@@ -191,6 +195,8 @@ def figure_eight_trajectory(period_s: float = 10.0, samples_per_period: int = 42
             "ik_error_m": np.linalg.norm(reached - targets[idx], axis=1)}
 
 
+@reads(*STATE_BOX, "period_s", "samples_per_period", "periods", "substeps", "tool_length",
+       "tool_mass", "splits")
 def figure_eight_stream(cell) -> Data:
     """Fig. 6.10: the true body is `puma560_4dof` holding the heavy tool; the recorded samples
     in time order, 42 a period for `periods` periods, alternately train (even, the stream) and

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..metrics import euclidean_errors
 from ..sampling import SAMPLERS, grid, joint_noise, sample_intra
-from . import Data, TestSet, measures, robot, robot_of
+from . import Data, TestSet, measures, reads, robot, robot_of
 
 QUANTITY, UNIT = "position error", "mm"
 
@@ -53,6 +53,8 @@ def noise_fills(coord_noise_m: float, per_coordinate_m=None, body=None) -> dict:
     return out
 
 
+# the optional parameters of a true body (robot_of) and of the test sets (`_tests`)
+BODY = ("tool_mm", "joint_offsets_deg")
 FIXED_EXTRA = re.compile(r"extra(\d+(?:\.\d+)?)$")
 
 
@@ -100,6 +102,7 @@ def _data(cell, Q, Y, v_mm, coord_noise_m, per_coord_m, body, coordinate, **extr
 
 
 @measures(*FILL_WORDS)
+@reads(*BODY, "coordinate", "n_grid")
 def positions(cell) -> Data:
     """A batch of n_train noisy samples of Θ_intra(δ): Q uniform, Y = f(Q + e) (one coordinate
     of it with `coordinate`); noise-free tests of each split."""
@@ -114,6 +117,7 @@ def positions(cell) -> Data:
 
 
 @measures(*FILL_WORDS)
+@reads(*BODY, "n_grid", "start_robot")
 def position_stream(cell) -> Data:
     """A stream of n_total noisy samples of Θ_intra(δ) from the true body (Fig. 6.8); the start
     predictor is the forward kinematics of `start_robot` (the body the learner's init models)."""
@@ -131,6 +135,7 @@ DOMINANCE = (0.5, 0.6, 0.7, 0.8, 0.9)  # posterior-weight thresholds of `mixture
 
 
 @measures(*FILL_WORDS)
+@reads(*BODY, "coordinate", "n_grid")
 def mixture_surface(cell) -> Data:
     """Fig. 2.16: `positions` of one coordinate of a 2-DoF robot, with the measurements a
     Gaussian mixture is judged by: frac_dominated, the share of the grid where one component's
