@@ -54,7 +54,9 @@ class Data:
     artifacts: what a recording or figure draws beyond the predictions (e.g. a trajectory).
     model_artifacts: model -> dict of arrays of the fitted model that a figure draws.
     allows_misses: a learner may leave queries unanswered (NaN, e.g. LWPR's misses) and the
-        metric accounts for them; otherwise a non-finite prediction makes the row `invalid`.
+        metric accounts for them; a split without one answered query is measured too (status
+        ok, NaN statistics: a miss rate of 100 %). Otherwise, and for an inf, a non-finite
+        prediction makes the row `invalid`.
     """
 
     X: np.ndarray
