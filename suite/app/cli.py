@@ -251,10 +251,12 @@ def parser() -> argparse.ArgumentParser:
                           "name[:key=value,...] or module:Class[:key=value,...]")
     run.add_argument("--set", action="append", metavar="KEY=VALUE", dest="overrides",
                      help="replace a parameter of every cell (repeatable); VALUE is JSON "
-                          "(3, 0.5, \"dh4\", [1, 2]) or a bare word")
+                          "(3, 0.5, \"dh4\", [1, 2]) or a bare word; a KEY the protocol does "
+                          "not have is refused with the ones it has")
     run.add_argument("--data", metavar="PATH",
                      help="run the protocol on your own recorded data (the protocol's data "
-                          "function reads it; same as --set data_path=PATH)")
+                          "function reads it; same as --set data_path=PATH); a protocol that "
+                          "reads no file refuses it")
     run.add_argument("--no-cache", action="store_true",
                      help="compute every cell, neither reading nor writing the cell cache")
     run.add_argument("--cell-timeout", type=float, metavar="SECONDS",
