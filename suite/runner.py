@@ -274,8 +274,8 @@ def prepare(protocol: Protocol, scale: str = "full", out_dir: str | Path = "resu
             overrides: dict | None = None, cell_timeout_s: float | None = None,
             cell_memory_gb: float | None = None) -> Plan:
     """The run of `protocol` at `scale` into `out_dir/<id>/`, its cells expanded. Bad input
-    (scale, learners, seed, jobs, limits, output folder, parameters the protocol's `validate`
-    refuses) raises UsageError here, the one place these are checked, so a caller that prepares
+    (scale, learners, seed, jobs, limits, output folder, `overrides` the protocol does not have
+    at that scale (`settable`) or its `validate` refuses) raises UsageError here, the one place these are checked, so a caller that prepares
     every protocol first refuses it before any cell runs; the messages name the command line's
     options. Limits: the command line's, else the protocol's, else the harness's defaults."""
     if scale in protocol.scales:   # else `cells` names the scales it has
