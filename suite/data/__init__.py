@@ -54,7 +54,9 @@ class Data:
     artifacts: what a recording or figure draws beyond the predictions (e.g. a trajectory).
     model_artifacts: model -> dict of arrays of the fitted model that a figure draws.
     allows_misses: a learner may leave queries unanswered (NaN, e.g. LWPR's misses) and the
-        metric accounts for them; otherwise a non-finite prediction makes the row `invalid`.
+        metric accounts for them; a split without one answered query is measured too (status
+        ok, NaN statistics: a miss rate of 100 %). Otherwise, and for an inf, a non-finite
+        prediction makes the row `invalid`.
     """
 
     X: np.ndarray
@@ -92,6 +94,28 @@ def measures(*words: str):
 def fill_words_of(function) -> frozenset:
     """The fill words a data function declares it measures (`measures`)."""
     return getattr(function, "fill_words", frozenset())
+
+
+DATA_PATH = "data_path"  # the parameter of a recording file (`bodyschema run --data PATH`)
+
+
+def reads(*params: str):
+    """Declare the cell parameters a data function reads that its protocols need not give (it
+    has defaults for them, e.g. chapter 7's n_learn, or reads them only when given): `--set`
+    may give these beside the keys of a protocol's grid, fixed parameters and variants, and
+    refuses any other (suite.runner.prepare). DATA_PATH among them says it reads a recording
+    file (`--data`); a data function without it takes none."""
+    declared = frozenset(params)
+
+    def mark(function):
+        function.parameters = declared
+        return function
+    return mark
+
+
+def parameters_of(function) -> frozenset:
+    """The optional cell parameters a data function declares it reads (`reads`)."""
+    return getattr(function, "parameters", frozenset())
 
 
 @functools.lru_cache(maxsize=32)
