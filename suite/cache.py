@@ -4,7 +4,10 @@ missing.
 The key of a cell is a SHA-256 of everything that determines its rows and arrays: protocol id
 (that of `Protocol.cells_of` when a protocol reads another's experiment),
 data function, schedule, learner spec, every parameter, repetition, seed, whether it records,
-and a fingerprint of the code it runs: the source of the learner's module and of the data
+the contents (SHA-256) of the files its parameters name for its data function to read (a
+recording given with `--data`: `suite.data.reads_files`, `Cell.files`, hashed once per run by
+`runner.prepare`, so a file overwritten in place is a new experiment whatever its name and
+time stamp), and a fingerprint of the code it runs: the source of the learner's module and of the data
 function's module, with every module of this project (suite, learners, robots) or of a plug-in's
 own package they import, followed statically through their import statements (`from ..linear
 import ...`, `from . import basis`, parent packages' __init__), learners named inside the spec
@@ -125,6 +128,8 @@ def cell_key(cell) -> str:
     parts = [FORMAT, cell.stream or cell.protocol, cell.data, cell.schedule, cell.learner,
              repr(cell.params), cell.repetition, cell.seed, cell.record,
              code_fingerprint(modules)]
+    if cell.files:  # the contents of the files it reads (the keys of other cells unchanged)
+        parts.append(cell.files)
     return hashlib.sha256(repr(parts).encode()).hexdigest()
 
 

@@ -1,11 +1,18 @@
-"""Atomic writes: an output file is either the old one or the complete new one, never half."""
+"""Atomic writes: an output file is either the old one or the complete new one, never half.
+And the reading of files a user hands in (`read_input`, `file_digest`): a missing file, a broken
+link, a folder, a FIFO or device (which would block or never end), an unreadable or empty file
+is refused with a `UsageError` that names it and says what it is, before anything reads it."""
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import stat
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
+
+from .protocol import UsageError
 
 
 @contextmanager
@@ -24,6 +31,64 @@ def atomic_path(path: str | Path):
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _open_input(path, what: str, error):
+    """A binary file object of the regular file `path`; `error(message)` otherwise."""
+    path = Path(path)
+    if path.is_symlink() and not path.exists():
+        raise error(f"{what} {path}: a broken symbolic link (to {os.readlink(path)}, which "
+                    "does not exist)")
+    if not path.exists():
+        raise error(f"{what} {path}: no such file")
+    if path.is_dir():
+        raise error(f"{what} {path}: is a folder, not a file")
+    try:
+        # O_NONBLOCK: opening a FIFO must not wait for a writer; fstat then tells what it is
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise error(f"{what} {path}: cannot be opened: {exc.strerror}") from None
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
+        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
+                "a socket" if stat.S_ISSOCK(mode) else
+                "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "not a regular file")
+        raise error(f"{what} {path}: is {kind}, not a regular file")
+    os.set_blocking(fd, True)
+    return os.fdopen(fd, "rb")
+
+
+def read_input(path, what: str = "file", error=None) -> bytes:
+    """The bytes of a file a user hands in (`what` names it in messages: "recording", "--data").
+    A missing file, broken link, folder, non-regular file (FIFO, socket, device), unreadable or
+    empty file raises `error` (default suite.protocol.UsageError) with what it is."""
+    error = error or UsageError
+    with _open_input(path, what, error) as fh:
+        try:
+            data = fh.read()
+        except OSError as exc:
+            raise error(f"{what} {path}: cannot be read: {exc.strerror}") from None
+    if not data:
+        raise error(f"{what} {path}: the file is empty")
+    return data
+
+
+def file_digest(path, what: str = "file", error=None) -> str:
+    """SHA-256 (hex) of the contents of a file a user hands in, refused as `read_input` does."""
+    error = error or UsageError
+    h = hashlib.sha256()
+    size = 0
+    with _open_input(path, what, error) as fh:
+        try:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+                size += len(block)
+        except OSError as exc:
+            raise error(f"{what} {path}: cannot be read: {exc.strerror}") from None
+    if not size:
+        raise error(f"{what} {path}: the file is empty")
+    return h.hexdigest()
 
 
 def write_text(path, text: str) -> None:
@@ -81,7 +146,7 @@ def read_arrays(path) -> dict:
     import numpy as np
 
     out: dict = {}
-    with np.load(path) as npz:
+    with np.load(path, allow_pickle=False) as npz:
         for key in npz.files:
             node = out
             *parents, leaf = key.split("/")

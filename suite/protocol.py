@@ -53,6 +53,10 @@ class Cell:
     # the protocol whose random streams and cache entries these are, when not `protocol` (one
     # experiment read by several protocols, `Protocol.cells_of`): its cells run once for all
     stream: str = ""
+    # (parameter, SHA-256 of the contents of the file it names) for each parameter that names a
+    # file the data function reads (`suite.data.reads_files`), filled in by `runner.prepare`:
+    # the cache keys the cell on what the file holds, not on its name
+    files: tuple[tuple[str, str], ...] = ()
 
     @property
     def p(self) -> dict[str, Any]:
@@ -62,6 +66,12 @@ class Cell:
         entropy = [self.seed, _crc(self.stream or self.protocol), self.repetition,
                    *(_crc(k) for k in key)]
         return np.random.default_rng(np.random.SeedSequence(entropy))
+
+    def file_digest(self, param: str) -> str | None:
+        """The SHA-256 of the file that parameter `param` names, as `runner.prepare` read it
+        (None when it names none): a data function that reads the file checks it still holds
+        these contents."""
+        return dict(self.files).get(param)
 
     def own_rows(self, rows: list[dict]) -> list[dict]:
         """`rows` of this cell's computation under this cell's protocol name: a cell shared by

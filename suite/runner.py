@@ -33,6 +33,7 @@ import pandas as pd
 from threadpoolctl import threadpool_limits
 
 from . import __version__, cluster, io, outputs, pool, schedules
+from .data import file_params_of
 from .loading import load_callable
 from .protocol import Cell, Protocol, UsageError
 from .table import tidy
@@ -290,6 +291,7 @@ def prepare(protocol: Protocol, scale: str = "full", out_dir: str | Path = "resu
         raise UsageError(f"--cell-memory must be > 0 GB, got {cell_memory_gb}")
     out_dir = Path(out_dir)
     check_output(out_dir)
+    cells = _with_file_digests(cells, file_params_of(load_callable(protocol.data)))
     if protocol.validate:
         check = load_callable(protocol.validate)
         for params in dict.fromkeys(c.params for c in cells):
@@ -300,6 +302,27 @@ def prepare(protocol: Protocol, scale: str = "full", out_dir: str | Path = "resu
     return Plan(protocol, scale, out_dir, jobs, seed, learners, overrides, command, record, cells,
                 cell_timeout_s or protocol.cell_timeout_s or CELL_TIMEOUT_S,
                 cell_memory_gb or protocol.cell_memory_gb or CELL_MEMORY_GB)
+
+
+def _with_file_digests(cells: list[Cell], params: tuple[str, ...]) -> list[Cell]:
+    """`cells`, each with the SHA-256 of the contents of the files its parameters `params` name
+    (`Cell.files`, which the cache key includes), every file read once; a missing, unreadable or
+    empty one raises UsageError."""
+    if not params:
+        return cells
+    digests: dict[str, str] = {}
+    out = []
+    for cell in cells:
+        p, files = cell.p, []
+        for name in params:
+            path = p.get(name)
+            if path is None or path == "":
+                continue
+            if str(path) not in digests:
+                digests[str(path)] = io.file_digest(path, name)
+            files.append((name, digests[str(path)]))
+        out.append(dataclasses.replace(cell, files=tuple(files)) if files else cell)
+    return out
 
 
 def run(protocol: Protocol, scale: str = "full", out_dir: str | Path = "results", jobs: int = 1,

@@ -104,7 +104,7 @@ def cached_fk_net(rec: Recording, learn: np.ndarray, alpha=None) -> np.ndarray:
     path = cache_dir() / f"fknet-{tag.hexdigest()[:16]}.npy"
     if path.is_file():
         try:
-            return np.load(path)
+            return np.load(path, allow_pickle=False)
         except Exception:
             pass
     C = fk_control_net(rec.Q[learn], rec.fk[learn], alpha)

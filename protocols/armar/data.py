@@ -16,7 +16,7 @@ import numpy as np
 import learners
 import robots
 from robots import armar3
-from suite.data import Data, TestSet, measures
+from suite.data import Data, TestSet, measures, reads_files
 from suite.ik import resolved_rate_ik
 from suite.metrics import euclidean_errors
 from suite.protocol import UsageError
@@ -74,12 +74,14 @@ def _prepare(p, rec, seed):
 
 @measures("measured-noise", "measured-noise-max", "measured-noise-per-coordinate",
           "inbuilt-fk", "joint-range")
+@reads_files("data_path")
 def trials(cell) -> Data:
     """The data of Tables 7.1-7.6.
 
     Learning (a `train_trial` k): X, Y = joint angles and vision of T_L^k; test splits "T<j>":
     T_E^k for j = k, the whole trial j otherwise; "train": T_L^k itself (Table 7.6); the truth is
-    the ground truth. Parameters: n_learn (5,000), max_eval (at most this many test samples per
+    the ground truth. Parameters: data_path (a recording file, `recording`: checked before any
+    cell, the cell keyed by its contents), allow_extra_columns (false), n_learn (5,000), max_eval (at most this many test samples per
     split, evenly spread; smoke runs), lwpr_init="fk-all" (Table 7.6: LWPR first learns the
     inbuilt FK at the configurations of all trials, every lwpr_init_every-th of them). Learner
     parameters given as fill words (`learners.fill`): 'measured-noise-max' becomes the largest
@@ -95,7 +97,7 @@ def trials(cell) -> Data:
     the arrays of Figs. 7.3/7.4 as artifacts.
     """
     p = cell.p
-    rec = recording_of(p, cell.seed)
+    rec = recording_of(p, cell.seed, cell.file_digest("data_path"))
     n_learn = int(p.get("n_learn", N_LEARN))
     cap = p.get("max_eval")
     spec = learners.parse_spec(cell.learner)

@@ -17,20 +17,38 @@ columns
 
 Rows are used in file order within a trial; each trial needs more than `n_learn` rows. The
 first N_LEARN = 5,000 samples of each trial are for learning (T_L^k), the rest for evaluation
-(T_E^k; Eq. 7.2-7.4). A file with missing columns, another joint count, non-finite values or
-unsorted time raises `RecordingError` (a `suite.protocol.UsageError`: the command line exits
-with 2 before anything is written) listing every problem. `write_recording` writes this format.
+(T_E^k; Eq. 7.2-7.4). `write_recording` writes this format.
+
+The file is untrusted: it is read once (`suite.io.read_input`: a folder, a FIFO, a broken link,
+an unreadable or empty file are refused before any byte is parsed), an NPZ never with pickle.
+What cannot be used raises `RecordingError` (a `suite.protocol.UsageError`: the command line
+exits with 2 before any cell runs and writes nothing) listing every problem: a file that is not
+CSV or NPZ, non-numeric values, missing columns, another joint count than the robot's,
+non-finite values, unsorted time; and units that do not fit (`plausibility`, checked against the
+robot the recording is checked with, `checking_robot()` unless given): angles beyond the joint
+ranges (degrees?), hand positions beyond the arm's reach (millimetres?), time steps that are no
+camera's (milliseconds?), and columns the format does not have, unless the cell parameter
+`allow_extra_columns` is true (`--set allow_extra_columns=true`).
+
+A file is parsed once per process and contents (memoized by its SHA-256, not by its name or time
+stamp), and the cells of a run are keyed by that digest (`Cell.files`): a file overwritten in
+place is a new experiment.
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
-from suite.io import atomic_path
+import robots
+from robots import armar3
+from suite.io import atomic_path, read_input
 from suite.protocol import UsageError
 
 from .sensors import SURROGATE, inbuilt_fk
@@ -56,6 +74,8 @@ class Recording:
     fk: np.ndarray
     source: str = "simulated"
     key: str = ""          # identifies the data (cache key of derived results)
+    fk_recorded: bool = False         # fk came from the file (else the nominal model's)
+    extra_columns: tuple[str, ...] = ()  # the file's columns beyond the format
 
     @property
     def trials(self) -> list[int]:
@@ -78,9 +98,9 @@ class Recording:
                 "mocap": self.mocap, "fk": self.fk}
 
 
-def _columns() -> tuple[list[str], list[str]]:
+def _columns(n_dof: int = N_DOF) -> tuple[list[str], list[str]]:
     xyz = ("x", "y", "z")
-    need = ["trial", "time", *(f"q{j}" for j in range(1, N_DOF + 1)),
+    need = ["trial", "time", *(f"q{j}" for j in range(1, n_dof + 1)),
             *(f"vision_{c}" for c in xyz), *(f"mocap_{c}" for c in xyz)]
     return need, [f"fk_{c}" for c in xyz]
 
@@ -88,9 +108,8 @@ def _columns() -> tuple[list[str], list[str]]:
 def write_recording(rec: Recording, path) -> Path:
     """`rec` in the documented format: CSV (17 significant digits, so it reads back exactly) or
     NPZ, by the suffix of `path`; written atomically."""
-    need, fk_cols = _columns()
     cols = {"trial": rec.trial.astype(int), "time": rec.time}
-    cols.update({f"q{j + 1}": rec.Q[:, j] for j in range(N_DOF)})
+    cols.update({f"q{j + 1}": rec.Q[:, j] for j in range(rec.Q.shape[1])})
     for name, arr in (("vision", rec.vision), ("mocap", rec.mocap), ("fk", rec.fk)):
         cols.update({f"{name}_{c}": arr[:, i] for i, c in enumerate("xyz")})
     path = Path(path)
@@ -104,39 +123,169 @@ def write_recording(rec: Recording, path) -> Path:
     return path
 
 
-def _read_columns(path: Path) -> dict[str, np.ndarray]:
-    if path.suffix.lower() == ".npz":
-        with np.load(path) as npz:
-            return {k: np.asarray(npz[k]) for k in npz.files}
-    import pandas as pd
+def _problems(path, problems: list[str], tail: str = "") -> RecordingError:
+    """One error listing every problem of the file at `path`."""
+    if len(problems) == 1:
+        text = f"recording {path}: {problems[0]}"
+    else:
+        text = f"recording {path}: {len(problems)} problems:\n" + \
+            "\n".join(f"  - {p}" for p in problems)
+    return RecordingError(text + (f"\n{tail}" if tail else ""))
+
+
+ZIP_MAGIC, NPY_MAGIC, PICKLE_MAGIC = (b"PK\x03\x04", b"PK\x05\x06"), b"\x93NUMPY", b"\x80"
+
+
+def _read_npz(path: Path, data: bytes) -> dict[str, np.ndarray]:
+    # never with pickle: an object array in a user's file is refused, not unpickled
+    if data.startswith(NPY_MAGIC):
+        raise _problems(path, ["a single NumPy array (.npy), not an .npz archive of named "
+                               "columns; write it with numpy.savez(path, trial=..., time=..., "
+                               "...)"])
+    if not data.startswith(ZIP_MAGIC):
+        what = ("it is a Python pickle, which is never loaded" if data.startswith(PICKLE_MAGIC) else
+                f"it starts with {data[:8]!r}")
+        raise _problems(path, [f"not a NumPy .npz archive ({what}); write it with numpy.savez "
+                               "(or as CSV)"])
     try:
-        df = pd.read_csv(path)
-    except Exception as exc:  # pandas' own message says what is wrong with the text
-        raise RecordingError(f"recording {path}: cannot read it as CSV: {exc}") from None
+        npz = np.load(io.BytesIO(data), allow_pickle=False)
+    except Exception as exc:  # noqa: BLE001 - zipfile, zlib, EOF: a damaged archive
+        raise _problems(path, [f"not a NumPy .npz archive ({type(exc).__name__}: {exc}); "
+                               "write it with numpy.savez (or as CSV)"]) from None
+    if not isinstance(npz, np.lib.npyio.NpzFile):
+        raise _problems(path, ["not a NumPy .npz archive of named columns"])
+    cols, problems = {}, []
+    with npz:
+        for name in npz.files:
+            try:
+                arr = npz[name]
+            except ValueError as exc:
+                problems.append(f"array {name!r} holds Python objects (pickled data is never "
+                                "loaded): save numeric arrays" if "pickle" in str(exc)
+                                else f"array {name!r} cannot be read: {exc}")
+                continue
+            except Exception as exc:  # noqa: BLE001 - a damaged member
+                problems.append(f"array {name!r} cannot be read ({type(exc).__name__}: {exc})")
+                continue
+            if not isinstance(arr, np.ndarray):
+                problems.append(f"member {name!r} is not a NumPy array")
+            elif arr.ndim != 1:
+                problems.append(f"array {name!r} has shape {arr.shape}; each column is one "
+                                "1-D array with a value per sample")
+            elif arr.dtype.kind not in "biuf":
+                problems.append(f"array {name!r} is not numeric (dtype {arr.dtype})")
+            else:
+                cols[name] = arr
+    sizes = {name: len(arr) for name, arr in cols.items()}
+    if len(set(sizes.values())) > 1:
+        problems.append("the arrays differ in length: " +
+                        ", ".join(f"{k} {v}" for k, v in sizes.items()))
+    if problems:
+        raise _problems(path, problems)
+    return cols
+
+
+def _read_csv(path: Path, data: bytes) -> dict[str, np.ndarray]:
+    import pandas as pd
+
+    try:
+        df = pd.read_csv(io.BytesIO(data))
+    except UnicodeDecodeError:
+        raise _problems(path, ["not a text CSV file (it is not UTF-8 text); a NumPy archive "
+                               "must be named .npz"]) from None
+    except pd.errors.EmptyDataError:
+        raise _problems(path, ["no header row (the first line names the columns)"]) from None
+    except Exception as exc:  # pandas' own message says where the text is wrong
+        text = str(exc).strip().removeprefix("Error tokenizing data. C error: ")
+        raise _problems(path, [f"cannot read it as CSV: {text}"]) from None
     df.columns = [str(c).strip() for c in df.columns]
-    return {c: df[c].to_numpy() for c in df.columns}
+    cols, problems = {}, []
+    for name in df.columns:
+        raw = df[name]
+        values = pd.to_numeric(raw, errors="coerce")
+        bad = np.flatnonzero(values.isna().to_numpy() & raw.notna().to_numpy())
+        if len(bad):
+            problems.append(f"column {name}: data row {bad[0] + 1} reads "
+                            f"{str(raw.iloc[bad[0]])!r}, not a number ({len(bad)} such "
+                            f"row{'s' if len(bad) > 1 else ''})")
+        cols[name] = values.to_numpy(dtype=float)
+    if problems:
+        raise _problems(path, problems)
+    return cols
 
 
-def load_recording(path) -> Recording:
-    """Read and check a recording in the documented format (see the module docstring)."""
+def _read_columns(path: Path, data: bytes) -> dict[str, np.ndarray]:
+    return _read_npz(path, data) if path.suffix.lower() == ".npz" else _read_csv(path, data)
+
+
+@functools.lru_cache(maxsize=1)
+def checking_robot():
+    """The robot a recording is checked with when none is given: the nominal ARMAR-IIIb left arm
+    (its wrist marker), the chapter's inbuilt model."""
+    return robots.load(armar3.NAME, site="wrist_marker")
+
+
+def allow_extra_columns(p: dict) -> bool:
+    """The cell parameter ALLOW_EXTRA (`--set allow_extra_columns=true`): columns beyond the
+    format are then ignored instead of refused."""
+    value = p.get(ALLOW_EXTRA, False)
+    if not isinstance(value, bool):
+        raise UsageError(f"{ALLOW_EXTRA} must be true or false, got {value!r}")
+    return value
+
+
+def load_recording(path, robot=None, allow_extra: bool = False,
+                   digest: str | None = None) -> Recording:
+    """Read and check a recording in the documented format (see the module docstring) against
+    `robot` (default `checking_robot()`): its joint count, and the plausibility of the units
+    (`plausibility`); columns beyond the format are refused unless `allow_extra`. The file is
+    read once; `digest`, when given, is the SHA-256 its contents must have (the run's cells are
+    keyed by it: a file changed since then is refused)."""
+    rec, problems = _load(path, robot, allow_extra, digest)
+    if problems:
+        raise _problems(path, problems)
+    return rec
+
+
+def _load(path, robot, allow_extra: bool, digest: str | None) -> tuple[Recording, list[str]]:
+    """The recording at `path`, format checked (else RecordingError), and its implausibilities."""
     path = Path(path)
-    if not path.is_file():
-        raise RecordingError(f"recording {path}: no such file")
-    return _load_recording(str(path.resolve()), path.stat().st_mtime_ns)
+    data = read_input(path, "recording", RecordingError)
+    found = hashlib.sha256(data).hexdigest()
+    if digest is not None and found != digest:
+        raise RecordingError(f"recording {path}: changed since the run was prepared (its cells "
+                             "are keyed by the contents it had then); run the command again")
+    robot = robot or checking_robot()
+    rec = _parsed(str(path.resolve()), found, robot.n_dof, data)
+    return rec, plausibility(rec, robot, allow_extra)
 
 
-@functools.lru_cache(maxsize=4)
-def _load_recording(path: str, mtime_ns: int) -> Recording:
-    cols = _read_columns(Path(path))
-    need, fk_cols = _columns()
+_PARSED: dict = {}  # (path, SHA-256 of its contents, joint count) -> Recording, a few of them
+
+
+def _parsed(path: str, digest: str, n_dof: int, data: bytes) -> Recording:
+    """The recording in `data` (the contents of `path`), format checked, memoized by contents: a
+    file overwritten in place, even with its old time stamp, is read anew."""
+    key = (path, digest, n_dof)
+    if key not in _PARSED:
+        rec = _parse(Path(path), data, n_dof)
+        while len(_PARSED) >= 4:
+            _PARSED.pop(next(iter(_PARSED)))
+        _PARSED[key] = dataclasses.replace(rec, key=f"file-{digest[:16]}")
+    return _PARSED[key]
+
+
+def _parse(path: Path, data: bytes, n_dof: int) -> Recording:
+    cols = _read_columns(path, data)
+    need, fk_cols = _columns(n_dof)
     problems = []
     missing = [c for c in need if c not in cols]
     joints = sorted((c for c in cols if c.startswith("q") and c[1:].isdigit()),
                     key=lambda c: int(c[1:]))
-    if len(joints) != N_DOF:
+    if len(joints) != n_dof:
         problems.append(f"wrong joint count: {len(joints)} joint columns "
-                        f"({', '.join(joints) or 'none'}), ARMAR-IIIb's left arm has {N_DOF} "
-                        f"(q1 ... q{N_DOF})")
+                        f"({', '.join(joints) or 'none'}), the robot it is checked with has "
+                        f"{n_dof} (q1 ... q{n_dof})")
         missing = [c for c in missing if not (c.startswith("q") and c[1:].isdigit())]
     if missing:
         problems.append(f"missing columns: {', '.join(missing)}")
@@ -145,18 +294,15 @@ def _load_recording(path: str, mtime_ns: int) -> Recording:
         problems.append(f"missing columns: {', '.join(c for c in fk_cols if c not in cols)} "
                         "(fk_x, fk_y, fk_z come together or not at all)")
     if problems:
-        raise RecordingError(f"recording {path}: " + "; ".join(problems) +
-                             f". Expected columns: {', '.join(need)} and optionally "
-                             f"{', '.join(fk_cols)}")
+        raise _problems(path, problems, f"Expected columns: {', '.join(need)} and optionally "
+                                        f"{', '.join(fk_cols)}")
     numeric = need + (fk_cols if partial_fk else [])
-    try:
-        table = np.column_stack([np.asarray(cols[c], dtype=float) for c in numeric])
-    except (TypeError, ValueError) as exc:
-        raise RecordingError(f"recording {path}: a column is not numeric: {exc}") from None
+    table = np.column_stack([np.asarray(cols[c], dtype=float) for c in numeric])
     bad = np.flatnonzero(~np.isfinite(table).all(axis=1))
     if len(bad):
         shown = ", ".join(str(i + 1) for i in bad[:10]) + (" ..." if len(bad) > 10 else "")
-        problems.append(f"{len(bad)} rows with NaN or inf values (data rows {shown})")
+        problems.append(f"{len(bad)} rows with NaN or inf values or missing fields (data rows "
+                        f"{shown})")
     trial, time = table[:, 0], table[:, 1]
     if not len(bad):
         if not np.array_equal(trial, np.round(trial)) or not set(np.unique(trial)) <= {1, 2, 3}:
@@ -170,21 +316,101 @@ def _load_recording(path: str, mtime_ns: int) -> Recording:
                 problems.append(f"unsorted time in trial {k}: time does not increase after its "
                                 f"row {first + 1} ({t[first]:g} s then {t[first + 1]:g} s)")
     if problems:
-        raise RecordingError(f"recording {path}: " + "; ".join(problems))
+        raise _problems(path, problems)
     fk = table[:, -3:] if partial_fk else None
-    Q = table[:, 2:2 + N_DOF]
+    Q = table[:, 2:2 + n_dof]
     if fk is None:
         fk = inbuilt_fk(tuple(SURROGATE["fk_point_m"])).fk(Q)
-    key = hashlib.sha1(f"{path}:{mtime_ns}".encode()).hexdigest()[:16]
-    return Recording(trial.astype(int), time, Q, table[:, 9:12], table[:, 12:15], fk,
-                     source=path, key=f"file-{key}")
+    pos = 2 + n_dof
+    extra = tuple(c for c in cols if c not in need and c not in fk_cols)
+    return Recording(trial.astype(int), time, Q, table[:, pos:pos + 3], table[:, pos + 3:pos + 6],
+                     fk, source=str(path), fk_recorded=bool(partial_fk), extra_columns=extra)
 
 
-def check_recording(path, n_learn: int = N_LEARN) -> Recording:
-    """`load_recording`, and every trial longer than n_learn."""
-    rec = load_recording(path)
+# ---------------------------------------------------------------------------- plausibility
+
+ALLOW_EXTRA = "allow_extra_columns"  # the cell parameter that lets unknown columns through
+ANGLE_MARGIN_RAD = 0.2     # encoders may read a little beyond the model's limits (offsets)
+REACH_FACTOR, REACH_SLACK_M = 1.5, 0.1  # a hand position farther from the base is out of reach
+OUT_OF_REACH_SHARE = 0.01  # ... for more than this share of a channel's samples (outliers pass)
+MAX_STEP_S, MIN_STEP_S = 1.0, 1e-3  # the median time step of a vision-rate recording
+
+
+def reach(robot) -> tuple[np.ndarray, float]:
+    """(base (3,), reach in m): the anchor of the robot's first joint and the length of its chain
+    from there to its site (the distances between consecutive joint anchors and from the last to
+    the site do not change with the angles, so no posture puts the site farther away)."""
+    m = robot.model
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    points = np.vstack([d.xanchor[robot.joint_ids], d.site_xpos[robot.site_id]])
+    return points[0].copy(), float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+
+
+def plausibility(rec: Recording, robot, allow_extra: bool = False) -> list[str]:
+    """What in `rec` does not fit its documented units on `robot`, each with what to change:
+    joint angles outside the robot's ranges by more than ANGLE_MARGIN_RAD ("looks like
+    degrees"), hand positions beyond the arm's reach from its base ("looks like millimetres"),
+    a median time step outside [MIN_STEP_S, MAX_STEP_S] ("looks like milliseconds"), and
+    columns the format does not have (unless `allow_extra`)."""
+    problems = []
+    lim = robot.joint_ranges
+    lo, hi = lim[:, 0] - ANGLE_MARGIN_RAD, lim[:, 1] + ANGLE_MARGIN_RAD
+    for j in range(rec.Q.shape[1]):
+        q = rec.Q[:, j]
+        out = (q < lo[j]) | (q > hi[j])
+        if out.any():
+            deg = np.radians(q)
+            hint = ("looks like degrees; give the angles in radians" if
+                    ((deg >= lo[j]) & (deg <= hi[j])).all() else
+                    "are they in radians, the columns in the robot's chain order?")
+            problems.append(f"q{j + 1} (joint {robot.joint_names[j]} of {robot.name}, range "
+                            f"[{lim[j, 0]:.3g}, {lim[j, 1]:.3g}] rad): {out.sum():,} of "
+                            f"{len(q):,} samples beyond it by more than {ANGLE_MARGIN_RAD:g} rad, "
+                            f"values {q.min():.4g} ... {q.max():.4g}: {hint}")
+    base, length = reach(robot)
+    limit = REACH_FACTOR * length + REACH_SLACK_M
+    channels = ("vision", "mocap") + (("fk",) if rec.fk_recorded else ())
+    for name in channels:
+        dist = np.linalg.norm(getattr(rec, name) - base, axis=1)
+        far = dist > limit
+        if far.mean() > OUT_OF_REACH_SHARE:
+            ratio = float(np.median(dist)) / length
+            hint = ("looks like millimetres; give positions in metres" if ratio >= 200 else
+                    "looks like centimetres; give positions in metres" if ratio >= 20 else
+                    "are they in metres, in the robot's base frame (registered onto it)?")
+            problems.append(f"{name}_x/y/z: {far.sum():,} of {len(dist):,} positions farther "
+                            f"than {limit:.3g} m from the base of {robot.name} (its first joint; "
+                            f"the arm reaches {length:.3g} m), median distance "
+                            f"{np.median(dist):.4g}: {hint}")
+    for k in rec.trials:
+        t = rec.time[rec.of(k)]
+        if len(t) < 2:
+            continue
+        step = float(np.median(np.diff(t)))
+        if step > MAX_STEP_S:
+            hint = ("looks like milliseconds; give time in seconds" if step <= 1000 * MAX_STEP_S
+                    else "time must be in seconds")
+            problems.append(f"time, trial {k}: median step {step:.4g} > {MAX_STEP_S:g} s "
+                            f"(slower than one sample a second): {hint}")
+        elif step < MIN_STEP_S:
+            problems.append(f"time, trial {k}: median step {step:.4g} < {MIN_STEP_S:g} s "
+                            "(faster than 1 kHz, no camera's rate): time must be in seconds")
+    if rec.extra_columns and not allow_extra:
+        problems.append(f"unknown columns: {', '.join(rec.extra_columns)} (not in the format; "
+                        "a pandas index is written unless index=False): remove them, or let "
+                        f"them through (ignored) with --set {ALLOW_EXTRA}=true")
+    return problems
+
+
+def check_recording(path, n_learn: int = N_LEARN, robot=None, allow_extra: bool = False,
+                    digest: str | None = None) -> Recording:
+    """`load_recording`, and every trial longer than n_learn; every problem in one error."""
+    rec, problems = _load(path, robot, allow_extra, digest)
     short = [f"trial {k}: {len(rec.of(k))} rows" for k in rec.trials if len(rec.of(k)) <= n_learn]
     if short:
-        raise RecordingError(f"recording {path}: each trial needs more than n_learn = {n_learn} "
-                             f"rows (learning + evaluation): {', '.join(short)}")
+        problems.append(f"each trial needs more than n_learn = {n_learn} rows (learning + "
+                        f"evaluation): {', '.join(short)}")
+    if problems:
+        raise _problems(path, problems)
     return rec

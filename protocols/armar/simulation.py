@@ -33,7 +33,7 @@ from robots import armar3
 from suite.io import atomic_path
 from suite.metrics import error_stats
 
-from .recording import N_DOF, N_LEARN, Recording, check_recording
+from .recording import N_DOF, N_LEARN, Recording, allow_extra_columns, check_recording
 from .sensors import (MIN_VERGENCE_DEG, MOCAP_ORIGIN, MOCAP_YAW_DEG, SURROGATE, head_model,
                       in_view, inbuilt_fk, motion_capture, real_arm, register, stereo_vision)
 from .thesis import THESIS
@@ -153,7 +153,7 @@ def _simulated(seed: int, items: tuple) -> Recording:
     path = cache_dir() / f"trials-{_key(seed, prm)}.npz"
     if path.is_file():
         try:
-            with np.load(path) as npz:
+            with np.load(path, allow_pickle=False) as npz:
                 return Recording(**{k: npz[k] for k in ("trial", "time", "Q", "vision", "mocap",
                                                         "fk")}, key=path.stem)
         except Exception:  # a damaged cache entry is regenerated
@@ -172,11 +172,13 @@ def simulated(seed: int = 0, **surrogate) -> Recording:
     return _simulated(int(seed), items)
 
 
-def recording_of(p: dict, seed: int = 0) -> Recording:
-    """The recording a cell's parameters name: `data_path`, else the surrogate (its parameters
-    may be overridden by cell parameters of the same names)."""
+def recording_of(p: dict, seed: int = 0, digest: str | None = None) -> Recording:
+    """The recording a cell's parameters name: `data_path` (whose contents must have the SHA-256
+    `digest` when given: `Cell.file_digest`), else the surrogate (its parameters may be
+    overridden by cell parameters of the same names)."""
     if p.get("data_path"):
-        return check_recording(p["data_path"], int(p.get("n_learn", N_LEARN)))
+        return check_recording(p["data_path"], int(p.get("n_learn", N_LEARN)),
+                               allow_extra=allow_extra_columns(p), digest=digest)
     return simulated(seed, **{k: p[k] for k in SURROGATE if k in p})
 
 

@@ -11,21 +11,24 @@ import numpy as np
 
 from suite.protocol import Protocol, Scale
 
-from .recording import N_LEARN, check_recording
+from .recording import N_LEARN, allow_extra_columns, check_recording
 from .thesis import FK, LABELS, STATS5, THESIS, TRIAL_SPLITS, VISION
 
 
 class TableProtocol(Protocol):
     """A protocol of chapter 7: before any cell runs, a `data_path` (``--data``) is read and
-    checked, so a bad file stops the run with its problems listed and nothing written. Cells of
+    checked (format and units, `recording.check_recording`; `allow_extra_columns` lets columns
+    beyond the format through), so a bad file stops the run with its problems listed and
+    nothing written. Cells of
     learners whose predictions can be missing (LWPR) are not recorded as point scenes (their
     NaN rows have no place in the generic scene); the chapter's drawer shows the trials."""
 
     def cells(self, scale: str = "full", seed: int = 0, learners=None, overrides=None):
         out = super().cells(scale, seed, learners, overrides)
-        paths = {c.p.get("data_path") for c in out} - {None}
-        for path in paths:
-            check_recording(path, int(self.params_at(scale).get("n_learn", N_LEARN)))
+        reads = {(c.p["data_path"], int(c.p.get("n_learn", N_LEARN)), allow_extra_columns(c.p))
+                 for c in out if c.p.get("data_path")}
+        for path, n_learn, allow in sorted(reads):
+            check_recording(path, n_learn, allow_extra=allow)
         return [dataclasses.replace(c, record=False) if c.learner.startswith("lwpr") else c
                 for c in out]
 

@@ -69,7 +69,10 @@ def cmd_run(args) -> int:
     overrides = parse_overrides(args.overrides or [])
     if args.data:
         if not Path(args.data).exists():
-            raise UsageError(f"--data {args.data}: no such file or folder")
+            raise UsageError(f"--data {args.data}: " + (
+                "a broken symbolic link (to {}, which does not exist)".format(
+                    os.readlink(args.data)) if Path(args.data).is_symlink()
+                else "no such file or folder"))
         overrides["data_path"] = str(Path(args.data).resolve())
     custom = bool(args.learner or overrides)
     out = Path(args.out) if args.out else default_out(args.scale, custom)

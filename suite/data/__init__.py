@@ -94,6 +94,25 @@ def fill_words_of(function) -> frozenset:
     return getattr(function, "fill_words", frozenset())
 
 
+def reads_files(*params: str):
+    """Declare the cell parameters that name files a data function reads (a recording given
+    with `--data`: "data_path"): `runner.prepare` refuses a missing, unreadable or empty one
+    before any cell runs and hashes each named file once per run into `Cell.files`, so the cell
+    cache keys the cell on the file's contents (suite.cache); the data function can check it
+    still reads those contents (`Cell.file_digest`)."""
+    declared = tuple(dict.fromkeys(params))
+
+    def mark(function):
+        function.file_params = declared
+        return function
+    return mark
+
+
+def file_params_of(function) -> tuple[str, ...]:
+    """The parameters a data function declares name files it reads (`reads_files`)."""
+    return getattr(function, "file_params", ())
+
+
 @functools.lru_cache(maxsize=32)
 def robot(name: str, tool_mm: float = 0.0, joint_offsets_deg: tuple = (),
           tool_mass_kg: float = 0.0) -> robots.Robot:
