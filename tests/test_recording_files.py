@@ -28,14 +28,14 @@ def synthetic(robot=None, n: int = 500, noise_m: float = 0.01, seed: int = 0,
               rate_hz: float = 30.0) -> Recording:
     """Three trials of n samples of `robot` (default the chapter's ARMAR-IIIb) at random angles
     in its joint ranges: the ground truth its FK, vision with Gaussian noise of noise_m per
-    coordinate, the inbuilt FK 50 mm off in x."""
+    coordinate, the inbuilt FK off by (50, 10, -20) mm."""
     robot = robot or recording.checking_robot()
     lim = robot.joint_ranges
     rng = np.random.default_rng(seed)
     Q = rng.uniform(lim[:, 0], lim[:, 1], (3 * n, robot.n_dof))
     P = robot.fk(Q)
     return Recording(np.repeat([1, 2, 3], n), np.tile(np.arange(n) / rate_hz, 3), Q,
-                     P + rng.normal(0.0, noise_m, P.shape), P, P + [0.05, 0.0, 0.0])
+                     P + rng.normal(0.0, noise_m, P.shape), P, P + [0.05, 0.01, -0.02])
 
 
 def _run(pid, out, *extra):

@@ -215,7 +215,10 @@ def _read_csv(path: Path, data: bytes) -> dict[str, np.ndarray]:
 
 
 def _read_columns(path: Path, data: bytes) -> dict[str, np.ndarray]:
-    return _read_npz(path, data) if path.suffix.lower() == ".npz" else _read_csv(path, data)
+    """The columns of an NPZ (by its name or its first bytes, whatever a link is named) or CSV."""
+    if path.suffix.lower() == ".npz" or data.startswith((*ZIP_MAGIC, NPY_MAGIC)):
+        return _read_npz(path, data)
+    return _read_csv(path, data)
 
 
 @functools.lru_cache(maxsize=1)
@@ -256,22 +259,23 @@ def _load(path, robot, allow_extra: bool, digest: str | None) -> tuple[Recording
         raise RecordingError(f"recording {path}: changed since the run was prepared (its cells "
                              "are keyed by the contents it had then); run the command again")
     robot = robot or checking_robot()
-    rec = _parsed(str(path.resolve()), found, robot.n_dof, data)
+    rec = _parsed(str(path.resolve()), found, robot.n_dof, data, path)
     return rec, plausibility(rec, robot, allow_extra)
 
 
 _PARSED: dict = {}  # (path, SHA-256 of its contents, joint count) -> Recording, a few of them
 
 
-def _parsed(path: str, digest: str, n_dof: int, data: bytes) -> Recording:
-    """The recording in `data` (the contents of `path`), format checked, memoized by contents: a
-    file overwritten in place, even with its old time stamp, is read anew."""
+def _parsed(path: str, digest: str, n_dof: int, data: bytes, shown: Path) -> Recording:
+    """The recording in `data` (the contents of `path`, `shown` in messages as the user named
+    it), format checked, memoized by contents: a file overwritten in place, even with its old
+    time stamp, is read anew."""
     key = (path, digest, n_dof)
     if key not in _PARSED:
-        rec = _parse(Path(path), data, n_dof)
+        rec = _parse(shown, data, n_dof)
         while len(_PARSED) >= 4:
             _PARSED.pop(next(iter(_PARSED)))
-        _PARSED[key] = dataclasses.replace(rec, key=f"file-{digest[:16]}")
+        _PARSED[key] = dataclasses.replace(rec, source=path, key=f"file-{digest[:16]}")
     return _PARSED[key]
 
 
@@ -324,7 +328,7 @@ def _parse(path: Path, data: bytes, n_dof: int) -> Recording:
     pos = 2 + n_dof
     extra = tuple(c for c in cols if c not in need and c not in fk_cols)
     return Recording(trial.astype(int), time, Q, table[:, pos:pos + 3], table[:, pos + 3:pos + 6],
-                     fk, source=str(path), fk_recorded=bool(partial_fk), extra_columns=extra)
+                     fk, fk_recorded=bool(partial_fk), extra_columns=extra)
 
 
 # ---------------------------------------------------------------------------- plausibility

@@ -61,7 +61,7 @@ def draw(rec, protocol, cells, artifacts, table) -> None:
     if not cells:
         return
     p, seed = cells[0].p, cells[0].seed
-    data = recording_of(p, seed)
+    data = recording_of(p, seed, cells[0].file_digest("data_path"))  # what the cells read
     t = global_time(data)
     frames = thin(np.arange(len(t)), MAX_FRAMES)
     prm = {**SURROGATE, **{k: p[k] for k in SURROGATE if k in p}}
