@@ -7,10 +7,11 @@ data function, schedule, learner spec, every parameter, repetition, seed, whethe
 the contents (SHA-256) of the files its parameters name for its data function to read (a
 recording given with `--data`: `suite.data.reads_files`, `Cell.files`, hashed once per run by
 `runner.prepare`, so a file overwritten in place is a new experiment whatever its name and
-time stamp), and a fingerprint of the code it runs: the source of the learner's module and of the data
-function's module, with every module of this project (suite, learners, robots) or of a plug-in's
-own package they import, followed statically through their import statements (`from ..linear
-import ...`, `from . import basis`, parent packages' __init__), learners named inside the spec
+time stamp), and a fingerprint of the code it runs: the source of the learner's module and of
+the data function's module, with every module of this project (suite, learners, robots) or of a
+plug-in's own package they import, followed statically through their import statements (`from
+..linear import ...`, `from . import basis`, parent packages' __init__), learners named inside
+the spec
 (a decomposition's inner learners), the models and tables under robots/, and the harness files
 that shape a cell's rows (suite/schedules.py, suite/protocol.py with the random streams,
 suite/worker.py, suite/metrics.py). So a change to LWPR recomputes LWPR's cells only, and a

@@ -81,8 +81,9 @@ def trials(cell) -> Data:
     Learning (a `train_trial` k): X, Y = joint angles and vision of T_L^k; test splits "T<j>":
     T_E^k for j = k, the whole trial j otherwise; "train": T_L^k itself (Table 7.6); the truth is
     the ground truth. Parameters: data_path (a recording file, `recording`: checked before any
-    cell, the cell keyed by its contents), allow_extra_columns (false), n_learn (5,000), max_eval (at most this many test samples per
-    split, evenly spread; smoke runs), lwpr_init="fk-all" (Table 7.6: LWPR first learns the
+    cell, the cell keyed by its contents), allow_extra_columns (false), n_learn (5,000),
+    max_eval (at most this many test samples per split, evenly spread; smoke runs),
+    lwpr_init="fk-all" (Table 7.6: LWPR first learns the
     inbuilt FK at the configurations of all trials, every lwpr_init_every-th of them). Learner
     parameters given as fill words (`learners.fill`): 'measured-noise-max' becomes the largest
     of the three per-coordinate means |vision - truth| of the training data (PLS-1's e_max, m),

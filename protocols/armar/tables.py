@@ -19,9 +19,9 @@ class TableProtocol(Protocol):
     """A protocol of chapter 7: before any cell runs, a `data_path` (``--data``) is read and
     checked (format and units, `recording.check_recording`; `allow_extra_columns` lets columns
     beyond the format through), so a bad file stops the run with its problems listed and
-    nothing written. Cells of
-    learners whose predictions can be missing (LWPR) are not recorded as point scenes (their
-    NaN rows have no place in the generic scene); the chapter's drawer shows the trials."""
+    nothing written. Cells of learners whose predictions can be missing (LWPR) are not recorded
+    as point scenes (their NaN rows have no place in the generic scene); the chapter's drawer
+    shows the trials."""
 
     def cells(self, scale: str = "full", seed: int = 0, learners=None, overrides=None):
         out = super().cells(scale, seed, learners, overrides)
