@@ -11,10 +11,9 @@ time stamp), and a fingerprint of the code it runs: the source of the learner's 
 the data function's module, with every module of this project (suite, learners, robots) or of a
 plug-in's own package they import, followed statically through their import statements (`from
 ..linear import ...`, `from . import basis`, parent packages' __init__), learners named inside
-the spec
-(a decomposition's inner learners), the models and tables under robots/, and the harness files
-that shape a cell's rows (suite/schedules.py, suite/protocol.py with the random streams,
-suite/worker.py, suite/metrics.py). So a change to LWPR recomputes LWPR's cells only, and a
+the spec (a decomposition's inner learners), the models and tables under robots/, and the
+harness files that shape a cell's rows (suite/schedules.py, suite/protocol.py with the random
+streams, suite/worker.py, suite/metrics.py). So a change to LWPR recomputes LWPR's cells only, and a
 change to the KBM basis every KBM cell. Not in it: protocols (a cell carries all their
 parameters; a data function defined in a protocol file is followed like any module), figures,
 claims, reports and recordings, which are redrawn from the rows on every run.
