@@ -1,22 +1,22 @@
 """A content-addressed cache of finished cells, so a rerun or a resumed run computes only what is
 missing.
 
-The key of a cell is a SHA-256 of everything that determines its rows and arrays: protocol id
-(that of `Protocol.cells_of` when a protocol reads another's experiment),
-data function, schedule, learner spec, every parameter, repetition, seed, whether it records,
-the contents (SHA-256) of the files its parameters name for its data function to read (a
-recording given with `--data`: `suite.data.reads_files`, `Cell.files`, hashed once per run by
-`runner.prepare`, so a file overwritten in place is a new experiment whatever its name and
-time stamp), and a fingerprint of the code it runs: the source of the learner's module and of
-the data function's module, with every module of this project (suite, learners, robots) or of a
-plug-in's own package they import, followed statically through their import statements (`from
-..linear import ...`, `from . import basis`, parent packages' __init__), learners named inside
-the spec (a decomposition's inner learners), the models and tables under robots/, and the
-harness files that shape a cell's rows (suite/schedules.py, suite/protocol.py with the random
-streams, suite/worker.py, suite/metrics.py). So a change to LWPR recomputes LWPR's cells only, and a
-change to the KBM basis every KBM cell. Not in it: protocols (a cell carries all their
-parameters; a data function defined in a protocol file is followed like any module), figures,
-claims, reports and recordings, which are redrawn from the rows on every run.
+The key of a cell is a SHA-256 of everything that determines its rows and arrays: protocol id (that
+of `Protocol.cells_of` when a protocol reads another's experiment), data function, schedule,
+learner spec, every parameter, repetition, seed, whether it records, the contents (SHA-256) of the
+files its parameters name for its data function to read (a recording given with `--data`:
+`suite.data.reads_files`, `Cell.files`, hashed once per run by `runner.prepare`, so a file
+overwritten in place is a new experiment whatever its name and time stamp), and a fingerprint of
+the code it runs: the source of the learner's module and of the data function's module, with every
+module of this project (suite, learners, robots) or of a plug-in's own package they import,
+followed statically through their import statements (`from ..linear import ...`, `from . import
+basis`, parent packages' __init__), learners named inside the spec (a decomposition's inner
+learners), the models and tables under robots/, and the harness files that shape a cell's rows
+(suite/schedules.py, suite/protocol.py with the random streams, suite/worker.py, suite/metrics.py).
+So a change to LWPR recomputes LWPR's cells only, and a change to the KBM basis every KBM cell. Not
+in it: protocols (a cell carries all their parameters; a data function defined in a protocol file
+is followed like any module), figures, claims, reports and recordings, which are redrawn from the
+rows on every run.
 
 The store is diskcache (SQLite with atomic transactions, safe with several processes); an entry
 that cannot be read is deleted and recomputed, never trusted. Only cells whose rows are all `ok`
