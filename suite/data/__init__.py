@@ -103,8 +103,9 @@ def reads(*params: str):
     """Declare the cell parameters a data function reads that its protocols need not give (it
     has defaults for them, e.g. chapter 7's n_learn, or reads them only when given): `--set`
     may give these beside the keys of a protocol's grid, fixed parameters and variants, and
-    refuses any other (suite.runner.prepare). DATA_PATH among them says it reads a recording
-    file (`--data`); a data function without it takes none."""
+    refuses any other (suite.runner.prepare). DATA_PATH among them, or among its
+    `reads_files`, says it reads a recording file (`--data`); a data function without it takes
+    none."""
     declared = frozenset(params)
 
     def mark(function):
@@ -113,9 +114,29 @@ def reads(*params: str):
     return mark
 
 
+def reads_files(*params: str):
+    """Declare the cell parameters that name files a data function reads (a recording given
+    with `--data`: "data_path"): `runner.prepare` refuses a missing, unreadable or empty one
+    before any cell runs and hashes each named file once per run into `Cell.files`, so the cell
+    cache keys the cell on the file's contents (suite.cache); the data function can check it
+    still reads those contents (`Cell.file_digest`)."""
+    declared = tuple(dict.fromkeys(params))
+
+    def mark(function):
+        function.file_params = declared
+        return function
+    return mark
+
+
+def file_params_of(function) -> tuple[str, ...]:
+    """The parameters a data function declares name files it reads (`reads_files`)."""
+    return getattr(function, "file_params", ())
+
+
 def parameters_of(function) -> frozenset:
-    """The optional cell parameters a data function declares it reads (`reads`)."""
-    return getattr(function, "parameters", frozenset())
+    """The optional cell parameters a data function declares it reads (`reads`, and the files
+    of `reads_files`)."""
+    return getattr(function, "parameters", frozenset()) | frozenset(file_params_of(function))
 
 
 @functools.lru_cache(maxsize=32)
