@@ -9,6 +9,7 @@ capture registered onto the vision).
 from __future__ import annotations
 
 import inspect
+import itertools
 
 import mujoco
 import numpy as np
@@ -22,7 +23,7 @@ from suite.metrics import euclidean_errors
 from suite.protocol import UsageError
 
 from .adapters import CHANNELS, Pretrained, cached_fk_net
-from .recording import N_DOF, N_LEARN, Recording
+from .recording import N_DOF, N_LEARN, Recording, n_learn_of, robot_of
 from .sensors import SURROGATE, real_arm
 from .simulation import recording_of, simulated
 
@@ -48,9 +49,10 @@ def thin(idx: np.ndarray, cap) -> np.ndarray:
     return idx[np.linspace(0, len(idx) - 1, int(cap)).round().astype(int)]
 
 
-def _fills(rec, learn, coord_noise_m) -> dict:
-    """The fill words (`learners.fill`) a chapter-7 cell measures, from its training data."""
-    limits = robots.load(armar3.NAME).joint_ranges
+def _fills(rec, learn, coord_noise_m, robot=None) -> dict:
+    """The fill words (`learners.fill`) a chapter-7 cell measures, from its training data and
+    the nominal model `robot` (its joint ranges)."""
+    limits = (robot or robots.load(armar3.NAME)).joint_ranges
     return {"measured-noise": float(coord_noise_m.mean()),
             "measured-noise-max": float(coord_noise_m.max()),
             "measured-noise-per-coordinate": coord_noise_m.copy(),
@@ -75,7 +77,7 @@ def _prepare(p, rec, seed):
 @measures("measured-noise", "measured-noise-max", "measured-noise-per-coordinate",
           "inbuilt-fk", "joint-range")
 @reads("n_learn", "max_eval", "lwpr_init", "lwpr_init_every", "describe", "overview_samples",
-       "excerpt", "allow_extra_columns", *SURROGATE)
+       "excerpt", "allow_extra_columns", "robot", *SURROGATE)
 @reads_files(DATA_PATH)
 def trials(cell) -> Data:
     """The data of Tables 7.1-7.6.
@@ -101,14 +103,12 @@ def trials(cell) -> Data:
     """
     p = cell.p
     rec = recording_of(p, cell.seed, cell.file_digest("data_path"))
-    n_learn = int(p.get("n_learn", N_LEARN))
+    n_learn = n_learn_of(p)
     cap = p.get("max_eval")
     spec = learners.parse_spec(cell.learner)
     if spec.name.endswith(":Observed"):
         return _channel_data(cell, rec, spec.params.get("channel", "vision"), n_learn, cap)
-    k = int(p["train_trial"])
-    if k not in rec.trials:
-        raise UsageError(f"train_trial {k} is not in the recording (trials {rec.trials})")
+    k = rec.label(p["train_trial"])
     learn = rec.learn(k, n_learn)
     tests = {}
     for split in p["splits"]:
@@ -119,9 +119,9 @@ def trials(cell) -> Data:
     data = Data(rec.Q[learn], rec.vision[learn], tests, QUANTITY, UNIT, errors_mm,
                 noise=float(np.linalg.norm(diff, axis=1).mean() * 1000.0),
                 range=float(np.linalg.norm(np.ptp(rec.mocap[learn], axis=0)) * 1000.0),
-                columns={"coord_noise_mm": float(coord_noise_m.max()) * 1000.0, "n_dof": N_DOF,
+                columns={"coord_noise_mm": float(coord_noise_m.max()) * 1000.0, "n_dof": rec.Q.shape[1],
                          "source": rec.source},
-                fills=_fills(rec, learn, coord_noise_m),
+                fills=_fills(rec, learn, coord_noise_m, robot_of(p)),
                 prepare=_prepare(p, rec, cell.seed),
                 # LWPR leaves queries without a trustworthy receptive field unanswered (NaN):
                 # the tables count them as misses (Table 7.3), the metric scores the rest
@@ -147,7 +147,7 @@ def split_index(rec: Recording, split: str, train_trial: int | None, n_learn: in
     elif split in ("all", "x", "y", "z"):
         idx = np.arange(len(rec.trial))
     else:
-        j = int(split.removeprefix("T"))
+        j = rec.label(split.removeprefix("T"))
         idx = rec.evaluate(j, n_learn) if j == train_trial else rec.of(j)
     return thin(idx, cap)
 
@@ -167,28 +167,28 @@ def _channel_data(cell, rec: Recording, channel: str, n_learn: int, cap) -> Data
     data = Data(values, rec.mocap, tests, QUANTITY, UNIT, errors_mm,
                 noise=float(np.linalg.norm(diff, axis=1).mean() * 1000.0),
                 range=float(np.linalg.norm(np.ptp(rec.mocap, axis=0)) * 1000.0),
-                columns={"coord_noise_mm": float(np.abs(diff).mean() * 1000.0), "n_dof": N_DOF,
+                columns={"coord_noise_mm": float(np.abs(diff).mean() * 1000.0), "n_dof": rec.Q.shape[1],
                          "x_over_yz": float(mine[0] / max(mine[1], mine[2])),
                          "source": rec.source})
     if cell.p.get("describe"):
-        data.columns.update(coverage(rec))
+        data.columns.update(coverage(rec, robot_of(cell.p)))
         data.artifacts = {"trials": overview(rec, int(cell.p.get("overview_samples", 8000))),
                           "excerpt": excerpt(rec, **dict(cell.p.get("excerpt", {})))}
     return data
 
 
-def coverage(rec: Recording) -> dict:
+def coverage(rec: Recording, robot=None) -> dict:
     """How much of the joint box each trial covers (mean over joints of its angle span in % of
     the joint's range) and how much the trials' hand bounding boxes overlap (intersection over
-    union of the boxes, %)."""
-    lim = robots.load(armar3.NAME).joint_ranges
+    union of the boxes, %); joint ranges of the nominal model `robot` (default ARMAR-IIIb)."""
+    lim = (robot or robots.load(armar3.NAME)).joint_ranges
     out, boxes = {}, {}
     for k in rec.trials:
         idx = rec.of(k)
         out[f"span_pct_T{k}"] = float(100.0 * np.mean(np.ptp(rec.Q[idx], axis=0) /
                                                       (lim[:, 1] - lim[:, 0])))
         boxes[k] = (rec.mocap[idx].min(axis=0), rec.mocap[idx].max(axis=0))
-    for a, b in ((1, 2), (1, 3), (2, 3)):
+    for a, b in itertools.combinations(rec.trials, 2):
         lo = np.maximum(boxes[a][0], boxes[b][0])
         hi = np.minimum(boxes[a][1], boxes[b][1])
         inter = float(np.prod(np.clip(hi - lo, 0.0, None)))
@@ -210,7 +210,10 @@ def overview(rec: Recording, n: int = 8000) -> dict:
 
 
 def excerpt(rec: Recording, trial: int = 2, start_s: float = 60.0, length_s: float = 40.0) -> dict:
-    """Fig. 7.4's arrays: time, vision, motion capture and FK of one stretch of a trial."""
+    """Fig. 7.4's arrays: time, vision, motion capture and FK of one stretch of a trial (of a
+    recording without that trial: its second, or only, trial)."""
+    labels = [str(k) for k in rec.trials]
+    trial = rec.label(trial) if str(trial) in labels else rec.trials[min(1, len(labels) - 1)]
     idx = rec.of(trial)
     t = rec.time[idx] - rec.time[idx][0]
     sel = idx[(t >= start_s) & (t < start_s + length_s)]

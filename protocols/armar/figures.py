@@ -56,7 +56,9 @@ def matrix_bars(table, learners, *, labels=None, thesis=None, fk=None, stat="mea
     ok = ok_rows(table)
     labels = labels or {}
     thesis = thesis or {}
-    splits = [s for s in ("T1", "T2", "T3") if s in set(ok["split"])]
+    from .tables import trial_labels
+    ks = trial_labels(ok)
+    splits = [s for s in (f"T{k}" for k in ks) if s in set(ok["split"])]
     fig, axes = plt.subplots(1, len(splits), figsize=(4.2 * len(splits) + 1.5, 4.2),
                              sharey=True, squeeze=False)
     width = 0.8 / max(1, len(learners))
@@ -64,9 +66,9 @@ def matrix_bars(table, learners, *, labels=None, thesis=None, fk=None, stat="mea
     for ax, split in zip(axes[0], splits):
         for li, learner in enumerate(learners):
             rows = ok[(ok["learner"] == learner) & (ok["split"] == split)]
-            cells = [rows[rows["train_trial"] == k] for k in (1, 2, 3)]
+            cells = [rows[rows["train_trial"].astype(str) == str(k)] for k in ks]
             got = [float(c[stat].mean()) if len(c) else np.nan for c in cells]
-            x = np.arange(3) + (li - (len(learners) - 1) / 2) * width
+            x = np.arange(len(ks)) + (li - (len(learners) - 1) / 2) * width
             ax.bar(x, got, width * 0.95, color=f"C{li}",
                    label=labels.get(learner, learner) if split == splits[0] else None)
             for xk, cell, value in zip(x, cells, got):
@@ -81,7 +83,8 @@ def matrix_bars(table, learners, *, labels=None, thesis=None, fk=None, stat="mea
                     ax.text(xk, 0.04, text, rotation=90, ha="center", va="bottom", fontsize=7,
                             color=f"C{li}", transform=base)
             key = thesis.get(learner)
-            ref = THESIS.get(key, {}).get(split, {}).get(stat) if key else None
+            ref = THESIS.get(key, {}).get(split, {}).get(stat) if key and ks == [1, 2, 3] \
+                else None
             if ref is not None:
                 ax.plot(x, ref, "k_", ms=max(4, 40 * width), mew=2,
                         label="thesis" if split == splits[0] and li == 0 else None)
@@ -90,7 +93,7 @@ def matrix_bars(table, learners, *, labels=None, thesis=None, fk=None, stat="mea
             if len(r):
                 ax.axhline(float(r[stat].mean()), color="0.3", ls="--", lw=1,
                            label="inbuilt FK" if split == splits[0] else None)
-        ax.set_xticks(range(3), ["T_L^1", "T_L^2", "T_L^3"])
+        ax.set_xticks(range(len(ks)), [f"T_L^{k}" for k in ks])
         ax.set_xlabel("training set")
         ax.set_title(f"evaluated on trial {split[1:]}", fontsize=9)
         ax.grid(True, axis="y", alpha=0.3)

@@ -4,7 +4,8 @@ parameter `data_path`), and what the surrogate's trials (`simulation`) are in me
 A recording is one CSV (or NPZ with the same names as arrays) with one row per sample and the
 columns
 
-    trial                     1, 2 or 3 (all three present)
+    trial                     the trial's label: whole numbers or text (one or more trials;
+                              the tables' trial-by-trial matrices are K x K)
     time                      s, strictly increasing within each trial
     q1 ... q7                 encoder readings of the seven left-arm joints, rad, in chain
                               order (shoulder 1, shoulder 2, upper arm, elbow, under arm,
@@ -78,24 +79,57 @@ class Recording:
     extra_columns: tuple[str, ...] = ()  # the file's columns beyond the format
 
     @property
-    def trials(self) -> list[int]:
-        return sorted(int(t) for t in np.unique(self.trial))
+    def trials(self) -> list:
+        """The trial labels: whole numbers in increasing order, strings in recorded order."""
+        if self.trial.dtype.kind in "iu":
+            return sorted(int(t) for t in np.unique(self.trial))
+        labels, first = np.unique(self.trial, return_index=True)
+        return [str(labels[i]) for i in np.argsort(first)]
+
+    def label(self, value):
+        """The trial label `value` names (a number or its text, as in "T<label>"), else
+        UsageError naming the labels."""
+        for k in self.trials:
+            if str(k) == str(value).strip():
+                return k
+        raise UsageError(f"trial {value!r} is not in the recording (trials "
+                         f"{', '.join(map(str, self.trials))})")
 
     def of(self, k: int) -> np.ndarray:
         """Indices of trial k, in recorded order."""
         return np.flatnonzero(self.trial == k)
 
-    def learn(self, k: int, n_learn: int = N_LEARN) -> np.ndarray:
-        """T_L^k: the first n_learn samples of trial k (Eq. 7.2-7.4)."""
-        return self.of(k)[:n_learn]
+    def learn(self, k: int, n_learn: int | float = N_LEARN) -> np.ndarray:
+        """T_L^k: the first n_learn samples of trial k (Eq. 7.2-7.4); a fraction 0 < n_learn < 1
+        is that share of the trial's samples (`learn_count`)."""
+        idx = self.of(k)
+        return idx[:learn_count(n_learn, len(idx))]
 
-    def evaluate(self, k: int, n_learn: int = N_LEARN) -> np.ndarray:
+    def evaluate(self, k: int, n_learn: int | float = N_LEARN) -> np.ndarray:
         """T_E^k: the rest of trial k."""
-        return self.of(k)[n_learn:]
+        idx = self.of(k)
+        return idx[learn_count(n_learn, len(idx)):]
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {"trial": self.trial, "time": self.time, "Q": self.Q, "vision": self.vision,
                 "mocap": self.mocap, "fk": self.fk}
+
+
+def n_learn_of(p: dict) -> int | float:
+    """The cell parameter n_learn (`--set n_learn=...`): a count of samples >= 1 (default
+    N_LEARN = 5,000, the thesis's) or a fraction 0 < n_learn < 1 of each trial; else
+    UsageError."""
+    value = p.get("n_learn", N_LEARN)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) \
+            or value <= 0 or (value >= 1 and value != int(value)):
+        raise UsageError(f"n_learn must be a whole number of samples >= 1 or a fraction "
+                         f"0 < n_learn < 1 of each trial, got {value!r}")
+    return float(value) if value < 1 else int(value)
+
+
+def learn_count(n_learn: int | float, n: int) -> int:
+    """The learning samples of a trial of n: n_learn, or round(n_learn * n) for a fraction."""
+    return int(round(n_learn * n)) if 0 < n_learn < 1 else int(n_learn)
 
 
 def _columns(n_dof: int = N_DOF) -> tuple[list[str], list[str]]:
@@ -108,7 +142,8 @@ def _columns(n_dof: int = N_DOF) -> tuple[list[str], list[str]]:
 def write_recording(rec: Recording, path) -> Path:
     """`rec` in the documented format: CSV (17 significant digits, so it reads back exactly) or
     NPZ, by the suffix of `path`; written atomically."""
-    cols = {"trial": rec.trial.astype(int), "time": rec.time}
+    cols = {"trial": rec.trial if rec.trial.dtype.kind == "U" else rec.trial.astype(int),
+            "time": rec.time}
     cols.update({f"q{j + 1}": rec.Q[:, j] for j in range(rec.Q.shape[1])})
     for name, arr in (("vision", rec.vision), ("mocap", rec.mocap), ("fk", rec.fk)):
         cols.update({f"{name}_{c}": arr[:, i] for i, c in enumerate("xyz")})
@@ -172,7 +207,7 @@ def _read_npz(path: Path, data: bytes) -> dict[str, np.ndarray]:
             elif arr.ndim != 1:
                 problems.append(f"array {name!r} has shape {arr.shape}; each column is one "
                                 "1-D array with a value per sample")
-            elif arr.dtype.kind not in "biuf":
+            elif arr.dtype.kind not in "biuf" and not (name == "trial" and arr.dtype.kind == "U"):
                 problems.append(f"array {name!r} is not numeric (dtype {arr.dtype})")
             else:
                 cols[name] = arr
@@ -203,6 +238,9 @@ def _read_csv(path: Path, data: bytes) -> dict[str, np.ndarray]:
     for name in df.columns:
         raw = df[name]
         values = pd.to_numeric(raw, errors="coerce")
+        if name == "trial" and values.isna().to_numpy().any() and raw.notna().all():
+            cols[name] = raw.astype(str).str.strip().to_numpy().astype(str)   # text labels
+            continue
         bad = np.flatnonzero(values.isna().to_numpy() & raw.notna().to_numpy())
         if len(bad):
             problems.append(f"column {name}: data row {bad[0] + 1} reads "
@@ -226,6 +264,36 @@ def checking_robot():
     """The robot a recording is checked with when none is given: the nominal ARMAR-IIIb left arm
     (its wrist marker), the chapter's inbuilt model."""
     return robots.load(armar3.NAME, site="wrist_marker")
+
+
+ROBOT = "robot"  # the cell parameter naming the nominal ("inbuilt") model: --set robot=NAME|PATH
+
+
+@functools.lru_cache(maxsize=8)
+def nominal_robot(name_or_path: str | None = None):
+    """The nominal ("inbuilt") model a cell's parameter `robot` names: the ARMAR-IIIb left arm
+    (`checking_robot()`, the default), another named robot (`robots.load`, its site "ee") or an
+    MJCF file whose chain to its site "ee" is all hinges. It gives a recording's joint count and
+    ranges, its FK when the file has no fk columns, and the robot drawn. Unknown: UsageError."""
+    if name_or_path in (None, "", armar3.NAME):
+        return checking_robot()
+    try:
+        return robots.load(name_or_path)
+    except robots.RobotError as exc:
+        raise UsageError(f"--set {ROBOT}={name_or_path}: {exc}") from None
+
+
+def robot_of(p: dict):
+    """`nominal_robot` of a cell's parameters."""
+    return nominal_robot(p.get(ROBOT))
+
+
+def _fk_of(robot):
+    """The FK a recording without fk columns gets: the surrogate's inbuilt FK point on the
+    ARMAR-IIIb (sensors.SURROGATE["fk_point_m"], as before), the site of any other model."""
+    if robot is checking_robot():
+        return inbuilt_fk(tuple(SURROGATE["fk_point_m"])).fk
+    return robot.fk
 
 
 def allow_extra_columns(p: dict) -> bool:
@@ -259,27 +327,27 @@ def _load(path, robot, allow_extra: bool, digest: str | None) -> tuple[Recording
         raise RecordingError(f"recording {path}: changed since the run was prepared (its cells "
                              "are keyed by the contents it had then); run the command again")
     robot = robot or checking_robot()
-    rec = _parsed(str(path.resolve()), found, robot.n_dof, data, path)
+    rec = _parsed(str(path.resolve()), found, robot, data, path)
     return rec, plausibility(rec, robot, allow_extra)
 
 
-_PARSED: dict = {}  # (path, SHA-256 of its contents, joint count) -> Recording, a few of them
+_PARSED: dict = {}  # (path, SHA-256 of its contents, robot) -> Recording, a few of them
 
 
-def _parsed(path: str, digest: str, n_dof: int, data: bytes, shown: Path) -> Recording:
+def _parsed(path: str, digest: str, robot, data: bytes, shown: Path) -> Recording:
     """The recording in `data` (the contents of `path`, `shown` in messages as the user named
     it), format checked, memoized by contents: a file overwritten in place, even with its old
     time stamp, is read anew."""
-    key = (path, digest, n_dof)
+    key = (path, digest, robot.name, robot.n_dof)
     if key not in _PARSED:
-        rec = _parse(shown, data, n_dof)
+        rec = _parse(shown, data, robot.n_dof, _fk_of(robot))
         while len(_PARSED) >= 4:
             _PARSED.pop(next(iter(_PARSED)))
         _PARSED[key] = dataclasses.replace(rec, source=path, key=f"file-{digest[:16]}")
     return _PARSED[key]
 
 
-def _parse(path: Path, data: bytes, n_dof: int) -> Recording:
+def _parse(path: Path, data: bytes, n_dof: int, fk_of) -> Recording:
     cols = _read_columns(path, data)
     need, fk_cols = _columns(n_dof)
     problems = []
@@ -301,21 +369,27 @@ def _parse(path: Path, data: bytes, n_dof: int) -> Recording:
         raise _problems(path, problems, f"Expected columns: {', '.join(need)} and optionally "
                                         f"{', '.join(fk_cols)}")
     numeric = need + (fk_cols if partial_fk else [])
-    table = np.column_stack([np.asarray(cols[c], dtype=float) for c in numeric])
+    labels = np.asarray(cols["trial"])
+    text = labels.dtype.kind == "U"
+    if text:
+        labels = np.char.strip(labels)
+        if (labels == "").any():
+            problems.append(f"trial: {int((labels == '').sum())} rows without a label")
+    table = np.column_stack([np.zeros(len(labels)) if c == "trial" and text else
+                             np.asarray(cols[c], dtype=float) for c in numeric])
     bad = np.flatnonzero(~np.isfinite(table).all(axis=1))
     if len(bad):
         shown = ", ".join(str(i + 1) for i in bad[:10]) + (" ..." if len(bad) > 10 else "")
         problems.append(f"{len(bad)} rows with NaN or inf values or missing fields (data rows "
                         f"{shown})")
-    trial, time = table[:, 0], table[:, 1]
+    trial, time = (labels if text else table[:, 0]), table[:, 1]
     if not len(bad):
-        if not np.array_equal(trial, np.round(trial)) or not set(np.unique(trial)) <= {1, 2, 3}:
-            problems.append(f"trial must be 1, 2 or 3, found {sorted(set(np.unique(trial)))[:6]}")
-        for k in (1, 2, 3):
+        if not text and not np.array_equal(trial, np.round(trial)):
+            problems.append("trial must be whole numbers or text labels, found "
+                            f"{sorted(set(trial[trial != np.round(trial)]))[:6]}")
+        for k in np.unique(trial):
             t = time[trial == k]
-            if len(t) == 0:
-                problems.append(f"trial {k} has no rows")
-            elif (np.diff(t) <= 0).any():
+            if (np.diff(t) <= 0).any():
                 first = int(np.flatnonzero(np.diff(t) <= 0)[0])
                 problems.append(f"unsorted time in trial {k}: time does not increase after its "
                                 f"row {first + 1} ({t[first]:g} s then {t[first + 1]:g} s)")
@@ -324,10 +398,10 @@ def _parse(path: Path, data: bytes, n_dof: int) -> Recording:
     fk = table[:, -3:] if partial_fk else None
     Q = table[:, 2:2 + n_dof]
     if fk is None:
-        fk = inbuilt_fk(tuple(SURROGATE["fk_point_m"])).fk(Q)
+        fk = np.asarray(fk_of(Q), float)
     pos = 2 + n_dof
     extra = tuple(c for c in cols if c not in need and c not in fk_cols)
-    return Recording(trial.astype(int), time, Q, table[:, pos:pos + 3], table[:, pos + 3:pos + 6],
+    return Recording(trial if text else trial.astype(int), time, Q, table[:, pos:pos + 3], table[:, pos + 3:pos + 6],
                      fk, fk_recorded=bool(partial_fk), extra_columns=extra)
 
 
@@ -411,8 +485,13 @@ def check_recording(path, n_learn: int = N_LEARN, robot=None, allow_extra: bool 
                     digest: str | None = None) -> Recording:
     """`load_recording`, and every trial longer than n_learn; every problem in one error."""
     rec, problems = _load(path, robot, allow_extra, digest)
-    short = [f"trial {k}: {len(rec.of(k))} rows" for k in rec.trials if len(rec.of(k)) <= n_learn]
-    if short:
+    short = [f"trial {k}: {len(rec.of(k))} rows" for k in rec.trials
+             if len(rec.of(k)) <= learn_count(n_learn, len(rec.of(k))) or
+             learn_count(n_learn, len(rec.of(k))) < 1]
+    if short and 0 < n_learn < 1:
+        problems.append(f"each trial needs learning and evaluation samples (n_learn = "
+                        f"{n_learn:g} of its rows): {', '.join(short)}")
+    elif short:
         problems.append(f"each trial needs more than n_learn = {n_learn} rows (learning + "
                         f"evaluation): {', '.join(short)}")
     if problems:

@@ -22,7 +22,7 @@ from robots import armar3
 from suite.recording import slug
 
 from .data import split_index, thin
-from .recording import N_LEARN, Recording
+from .recording import N_LEARN, Recording, n_learn_of, robot_of
 from .sensors import FOCAL_PX, IMAGE_H, IMAGE_W, SURROGATE, real_arm
 from .simulation import recording_of
 
@@ -57,6 +57,19 @@ def _chain(robot, Q) -> np.ndarray:
     return out
 
 
+def _joint_chain(robot, Q) -> np.ndarray:
+    """The anchors of the robot's joints and its site (n, n_dof + 1, 3): any arm's polyline."""
+    m = robot.model
+    d = mujoco.MjData(m)
+    out = np.empty((len(Q), robot.n_dof + 1, 3))
+    for i, q in enumerate(Q):
+        d.qpos[robot.qpos_adr] = q
+        mujoco.mj_kinematics(m, d)
+        out[i, :-1] = d.xanchor[robot.joint_ids]
+        out[i, -1] = d.site_xpos[robot.site_id]
+    return out
+
+
 def draw(rec, protocol, cells, artifacts, table) -> None:
     if not cells:
         return
@@ -64,25 +77,29 @@ def draw(rec, protocol, cells, artifacts, table) -> None:
     data = recording_of(p, seed, cells[0].file_digest("data_path"))  # what the cells read
     t = global_time(data)
     frames = thin(np.arange(len(t)), MAX_FRAMES)
-    prm = {**SURROGATE, **{k: p[k] for k in SURROGATE if k in p}}
-    real = real_arm(tuple(prm["offsets_deg"]), tuple(prm["marker_shift_m"]))
+    # a file: the nominal model the cells read it with, at the recorded angles; the surrogate:
+    # its real arm and the head's cameras
+    surrogate = not p.get("data_path")
+    if surrogate:
+        prm = {**SURROGATE, **{k: p[k] for k in SURROGATE if k in p}}
+        real = real_arm(tuple(prm["offsets_deg"]), tuple(prm["marker_shift_m"]))
     for k in data.trials:
         P = data.mocap[data.of(k)]
         lo, hi = P.min(axis=0), P.max(axis=0)
         rec.log(f"world/trial_{k}/box", rr.Boxes3D(centers=[(lo + hi) / 2], half_sizes=[(hi - lo) / 2],
                                                    colors=[[120, 120, 120]]), static=True)
-    for cam in armar3.CAMERAS:
+    for cam in armar3.CAMERAS if surrogate else ():
         rec.log(f"world/head/{cam}", rr.Pinhole(focal_length=FOCAL_PX,
                                                  width=IMAGE_W, height=IMAGE_H,
                                                  camera_xyz=rr.ViewCoordinates.RUB,
                                                  image_plane_distance=0.08), static=True)
     Qf = data.Q[frames]
-    chain = _chain(real, Qf)
-    poses = armar3.camera_poses(real, Qf)
+    chain = _chain(real, Qf) if surrogate else _joint_chain(robot_of(p), Qf)
+    poses = armar3.camera_poses(real, Qf) if surrogate else {}
     for i, f in enumerate(frames):
         rec.set_time("time", duration=float(t[f]))
         rec.log("world/arm/real", rr.LineStrips3D([chain[i]], radii=0.02, colors=[[200, 200, 205]]))
-        for cam in armar3.CAMERAS:
+        for cam in poses:
             T = poses[cam][i]
             rec.log(f"world/head/{cam}", rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]))
         lo = max(0, i - TRAIL)
@@ -99,12 +116,12 @@ def draw(rec, protocol, cells, artifacts, table) -> None:
         art = artifacts.get(cell.index) or {}
         if "train_trial" not in cell.p:
             continue
-        k = int(cell.p["train_trial"])
+        k = data.label(cell.p["train_trial"])
         for split in cell.p.get("splits", ()):
             a = art.get(split)
             if not a or "err" not in a or len(a["err"]) != len(a["X"]):
                 continue
-            idx = split_index(data, split, k, int(cell.p.get("n_learn", N_LEARN)),
+            idx = split_index(data, split, k, n_learn_of(cell.p),
                               cell.p.get("max_eval"))
             rec.send_columns(f"errors/{slug(cell.learner)}/train_T{k}/{split}",
                              indexes=[rr.TimeColumn("time", duration=t[idx])],

@@ -33,7 +33,8 @@ from robots import armar3
 from suite.io import atomic_path
 from suite.metrics import error_stats
 
-from .recording import N_DOF, N_LEARN, Recording, allow_extra_columns, check_recording
+from .recording import (N_DOF, N_LEARN, Recording, allow_extra_columns, check_recording,
+                        n_learn_of, robot_of)
 from .sensors import (MIN_VERGENCE_DEG, MOCAP_ORIGIN, MOCAP_YAW_DEG, SURROGATE, head_model,
                       in_view, inbuilt_fk, motion_capture, real_arm, register, stereo_vision)
 from .thesis import THESIS
@@ -174,10 +175,11 @@ def simulated(seed: int = 0, **surrogate) -> Recording:
 
 def recording_of(p: dict, seed: int = 0, digest: str | None = None) -> Recording:
     """The recording a cell's parameters name: `data_path` (whose contents must have the SHA-256
-    `digest` when given: `Cell.file_digest`), else the surrogate (its parameters may be
+    `digest` when given: `Cell.file_digest`), read with the nominal model `robot` names
+    (`recording.robot_of`), else the surrogate (its parameters may be
     overridden by cell parameters of the same names)."""
     if p.get("data_path"):
-        return check_recording(p["data_path"], int(p.get("n_learn", N_LEARN)),
+        return check_recording(p["data_path"], n_learn_of(p), robot=robot_of(p),
                                allow_extra=allow_extra_columns(p), digest=digest)
     return simulated(seed, **{k: p[k] for k in SURROGATE if k in p})
 

@@ -11,26 +11,72 @@ import numpy as np
 
 from suite.protocol import Protocol, Scale
 
-from .recording import N_LEARN, allow_extra_columns, check_recording
+import robots
+from robots import armar3
+
+from .recording import (N_LEARN, ROBOT, RecordingError, allow_extra_columns, check_recording,
+                        n_learn_of, nominal_robot)
 from .thesis import FK, LABELS, STATS5, THESIS, TRIAL_SPLITS, VISION
 
 
 class TableProtocol(Protocol):
     """A protocol of chapter 7: before any cell runs, a `data_path` (``--data``) is read and
-    checked (format and units, `recording.check_recording`; `allow_extra_columns` lets columns
-    beyond the format through), so a bad file stops the run with its problems listed and
+    checked (format and units, `recording.check_recording`, against the nominal model the cell
+    parameter `robot` names, `recording.nominal_robot`; `allow_extra_columns` lets columns
+    beyond the format through; a file without fk columns needs `--set robot=...` named), so a bad file stops the run with its problems listed and
     nothing written. Cells of learners whose predictions can be missing (LWPR) are not recorded
     as point scenes (their NaN rows have no place in the generic scene); the chapter's drawer
     shows the trials."""
 
     def cells(self, scale: str = "full", seed: int = 0, learners=None, overrides=None):
         out = super().cells(scale, seed, learners, overrides)
-        reads = {(c.p["data_path"], int(c.p.get("n_learn", N_LEARN)), allow_extra_columns(c.p))
-                 for c in out if c.p.get("data_path")}
-        for path, n_learn, allow in sorted(reads):
-            check_recording(path, n_learn, allow_extra=allow)
+        reads = {(c.p["data_path"], n_learn_of(c.p), allow_extra_columns(c.p),
+                  c.p.get(ROBOT)) for c in out if c.p.get("data_path")}
+        named = ROBOT in (overrides or {})
+        for path, n_learn, allow, robot in sorted(reads, key=str):
+            try:
+                rec = check_recording(path, n_learn, robot=nominal_robot(robot),
+                                      allow_extra=allow)
+            except RecordingError as exc:
+                if named:
+                    raise
+                raise RecordingError(f"{exc}\n(checked against the default nominal model "
+                                     f"{armar3.NAME}: name your arm's with --set "
+                                     f"{ROBOT}=NAME|PATH)") from None
+            if not rec.fk_recorded and not named:
+                raise RecordingError(
+                    f"recording {path}: no fk_x, fk_y, fk_z columns and no nominal model named: "
+                    f"add the inbuilt FK's predictions as columns fk_x, fk_y, fk_z (m), or name "
+                    f"the arm's nominal model with --set {ROBOT}=NAME|PATH (a named robot, "
+                    f"{', '.join(robots.available())}, or an MJCF file with hinge joints and a "
+                    f"site 'ee'; {armar3.NAME} for the ARMAR-IIIb)")
+            out = by_trials(out, path, rec.trials)
         return [dataclasses.replace(c, record=False) if c.learner.startswith("lwpr") else c
                 for c in out]
+
+
+def by_trials(cells, path, labels) -> list:
+    """The cells of a recording whose trials are `labels` (not the thesis's 1, 2, 3): each
+    learner trained on every trial (train_trial) and tested on every trial (splits "T<label>"),
+    K x K; cells of other recordings and the surrogate's unchanged."""
+    labels = list(labels)
+    if labels == [1, 2, 3]:
+        return cells
+    trial_splits = tuple(f"T{k}" for k in labels)
+    out = []
+    for c in cells:
+        p = c.p
+        if p.get("data_path") != path:
+            out.append(c)
+            continue
+        if "train_trial" in p and str(p["train_trial"]) != str(TRIAL_SPLITS[0][1:]):
+            continue            # the first trial's cell stands for every trial's
+        if tuple(p.get("splits", ())) == TRIAL_SPLITS:
+            p["splits"] = trial_splits
+        for k in labels if "train_trial" in p else (None,):
+            q = dict(p, train_trial=k) if k is not None else p
+            out.append(dataclasses.replace(c, params=tuple(sorted(q.items()))))
+    return [dataclasses.replace(c, index=i) for i, c in enumerate(out)]
 
 
 def matrix_variants(*learners, fk: bool = False, **params) -> tuple[dict, ...]:
@@ -79,29 +125,34 @@ def matrix_markdown(table, learner: str, thesis: dict | None = None, *, fk: str 
     if rows.empty:
         return f"_no successful cells of {learner}_\n"
     fkrows = _ok(table, fk) if fk else None
-    head = "| test set | statistic | " + " | ".join(f"trained on T_L^{k}" for k in (1, 2, 3))
+    ks = trial_labels(table)
+    if ks != [1, 2, 3]:   # a recording's own trials: its K x K matrix, no thesis numbers
+        thesis = thesis_fk = None
+        if tuple(splits) == TRIAL_SPLITS:
+            splits = tuple(f"T{k}" for k in ks)
+    head = "| test set | statistic | " + " | ".join(f"trained on T_L^{k}" for k in ks)
     head += " | FK |" if fk else " |"
     lines = [f"### {title or LABELS.get(learner, learner)}", "",
              f"`{learner}`; mm; measured (thesis); * = evaluated on T_E^k only.", "", head,
-             "|---|---|" + "---:|" * (3 + bool(fk))]
+             "|---|---|" + "---:|" * (len(ks) + bool(fk))]
 
     def value(split, k, stat):
-        r = rows[(rows["split"] == split) & (rows["train_trial"] == k)]
+        r = rows[(rows["split"] == split) & (rows["train_trial"].astype(str) == str(k))]
         return float(r[stat].mean()) if len(r) and stat in r else None
 
     if misses:
         t = (thesis or {}).get("rfs", [None] * 3)
-        cells = [_cell(value(splits[0], k, "n_rfs"), t[k - 1], 0) for k in (1, 2, 3)]
+        cells = [_cell(value(splits[0], k, "n_rfs"), t[i], 0) for i, k in enumerate(ks)]
         lines.append("| | # RFs (per output) | " + " | ".join(cells) + (" | |" if fk else " |"))
     for split in splits:
         names = (["misses"] if misses else []) + list(stats)
         for stat in names:
             col = f"miss_pct_{split}" if stat == "misses" else stat
             cells = []
-            for k in (1, 2, 3):
+            for i, k in enumerate(ks):
                 th = (thesis or {}).get(split, {}).get(stat)
                 own = split == f"T{k}"
-                text = _cell(value(split, k, col), th[k - 1] if th else None,
+                text = _cell(value(split, k, col), th[i] if th else None,
                              2 if stat == "misses" else 1)
                 cells.append(text + ("%" if stat == "misses" else "") + (" *" if own else ""))
             line = f"| {split} | {stat} | " + " | ".join(cells)
@@ -112,6 +163,20 @@ def matrix_markdown(table, learner: str, thesis: dict | None = None, *, fk: str 
                                  else "")
             lines.append(line + " |")
     return "\n".join(lines) + "\n"
+
+
+def trial_labels(table) -> list:
+    """The training trials of a table's cells: 1, 2, 3 on the surrogate, a recording's labels
+    (in the order its cells ran) otherwise."""
+    if "train_trial" not in table:
+        return [1, 2, 3]
+    seen = table.sort_values("index")["train_trial"] if "index" in table else table["train_trial"]
+    out = []
+    for k in seen.dropna():
+        k = int(k) if isinstance(k, (float, np.floating)) and float(k).is_integer() else k
+        if k not in out:
+            out.append(k)
+    return sorted(out) if all(isinstance(k, int) for k in out) else out
 
 
 def sensor_markdown(table, protocol=None) -> str:
@@ -131,10 +196,17 @@ def sensor_markdown(table, protocol=None) -> str:
             continue
         lines.append(f"| {label} | " + " | ".join(_cell(float(r[s].mean()), th[key][s])
                                                    for s in STATS5) + " |")
-    lines += ["", "These are the surrogate's calibration targets (its free parameters, "
-              "`protocols.armar.sensors.SURROGATE`, were chosen to match them), not claims. "
-              "Axes are those of the model's torso frame (Simox: x to the robot's right, "
-              "y forward, z up)."]
+    sources = set(table["source"].dropna()) if "source" in table else {"simulated"}
+    if sources <= {"simulated"}:
+        lines += ["", "These are the surrogate's calibration targets (its free parameters, "
+                  "`protocols.armar.sensors.SURROGATE`, were chosen to match them), not claims. "
+                  "Axes are those of the model's torso frame (Simox: x to the robot's right, "
+                  "y forward, z up)."]
+    else:
+        robot = ", ".join(sorted(set(table["robot"].dropna()))) if "robot" in table else ""
+        lines += ["", f"Measured on the recording {', '.join(sorted(sources))} (nominal model "
+                  f"{robot}); the thesis's numbers (ARMAR-IIIb) in parentheses for reference. "
+                  "Axes are those of the recording's base frame."]
     return "\n".join(lines) + "\n"
 
 
