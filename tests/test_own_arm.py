@@ -161,3 +161,29 @@ def test_two_text_labelled_trials_give_a_two_by_two_matrix(tmp_path):
     summary = (out / "table-7.2" / "summary.md").read_text()
     assert "trained on T_L^monday | trained on T_L^tuesday | FK |" in summary
     assert "(" not in summary.split("| Tmonday | mean |")[1].split("\n")[0]  # no thesis numbers
+
+
+@pytest.mark.parametrize("name", ["armar3_left_arm", "ur5e"])
+def test_the_delta_rules_start_is_the_nominal_fk_over_the_whole_joint_box(name, tmp_path,
+                                                                          monkeypatch):
+    # issue 21: fitted at one trial's training angles only, the start was exact there and
+    # hundreds of mm off elsewhere; fitted over the model's joint box it is the FK everywhere
+    import learners
+    from protocols.armar import adapters, data, simulation
+
+    monkeypatch.setenv("BODYSCHEMA_CACHE", str(tmp_path / "cache"))
+    if name == "armar3_left_arm":
+        rec, robot = simulation.simulated(0), robots.load(name)
+    else:
+        robot = robots.load(name)
+        rec, _ = own_arm(name, UR5E_OFFSETS, 0.01)
+        rec = Recording(rec.trial, rec.time, rec.Q, rec.vision, rec.mocap, rec.fk,
+                        source="file.csv", key="k")
+    model = data.nominal_fk(rec, robot, {})
+    learn = rec.learn(1, 400)
+    net = learners.create("kbm-llms").fit(rec.Q[:800], rec.fk[:800])
+    net.control_points_ = adapters.cached_fk_net(rec, learn, None, model)
+    lim = robot.joint_ranges
+    Q = np.random.default_rng(5).uniform(lim[:, 0], lim[:, 1], (300, robot.n_dof))
+    assert np.abs(net.predict(Q) - model[1](Q)).max() < 1e-6
+    assert np.abs(net.predict(rec.Q) - rec.fk).max() < 1e-6   # and at every recorded posture

@@ -1,7 +1,8 @@
 """Learner adapters of chapter 7: a recorded channel as a learner (`Observed`: vision and the
 inbuilt FK in Table 7.1 and the FK column of Tables 7.2-7.6, the IK angles of Fig. 7.5), LWPR
 pretrained on the inbuilt FK (`Pretrained`, Table 7.6), and the inbuilt FK as a KBM control net
-(`fk_control_net`, the δ-rule's start in Tables 7.4 and 7.5). `data` puts them in place; a
+(`fk_control_net`, `cached_fk_net`: the δ-rule's start in Tables 7.4 and 7.5, fitted over the
+nominal model's joint box). `data` puts them in place; a
 learner spec names `Observed` as `protocols.armar.adapters:Observed:channel=...`.
 """
 from __future__ import annotations
@@ -86,30 +87,56 @@ class Pretrained:
 
 
 def fk_control_net(Q: np.ndarray, fk: np.ndarray, alpha=None):
-    """Table 7.4's start: the inbuilt FK as a KBM, fitted by LLMS to its predictions at the
-    training angles (thesis l. 3080); the minimum-norm solution where the angles do not
-    determine every control point (trials 2 and 3 here)."""
+    """The inbuilt FK as a KBM: control points fitted by LLMS to the FK's predictions fk at the
+    angles Q (thesis l. 3080); the minimum-norm solution where the angles do not determine
+    every control point."""
     model = learners.create("kbm-llms")
     if alpha is not None:
         model.set_params(alpha=alpha)
     return model.fit(Q, fk).control_points_
 
 
-def cached_fk_net(rec: Recording, learn: np.ndarray, alpha=None) -> np.ndarray:
-    """`fk_control_net` at the angles rec.Q[learn], cached on disk beside the trials (an SVD of
-    5,000 x 3^7 takes about a minute; Tables 7.4, 7.5 and Fig. 7.1 share it)."""
-    if not rec.key:
-        return fk_control_net(rec.Q[learn], rec.fk[learn], alpha)
-    tag = hashlib.sha1(f"{rec.key}:{learn[0]}:{learn[-1]}:{len(learn)}:{alpha}".encode())
-    path = cache_dir() / f"fknet-{tag.hexdigest()[:16]}.npy"
+FK_SAMPLES_PER_COEFFICIENT = 2  # postures over the joint box per KBM coefficient (3^n_dof)
+
+
+def model_postures(limits: np.ndarray) -> np.ndarray:
+    """Postures spread over the whole joint box `limits` (n_dof, 2): uniform, a fixed stream,
+    FK_SAMPLES_PER_COEFFICIENT x 3^n_dof of them (they determine every control point)."""
+    n_dof = len(limits)
+    rng = np.random.default_rng(np.random.SeedSequence([7, n_dof]))
+    n = FK_SAMPLES_PER_COEFFICIENT * 3 ** n_dof
+    return rng.uniform(limits[:, 0], limits[:, 1], (n, n_dof))
+
+
+def cached_fk_net(rec: Recording, learn: np.ndarray, alpha=None, model=None) -> np.ndarray:
+    """Table 7.4's start, the inbuilt FK as a KBM control net (`fk_control_net`), cached on disk
+    beside the trials (Tables 7.4, 7.5 and Fig. 7.1 share it). With `model` = (name, fk,
+    limits) -- the nominal model's FK function and joint ranges -- fitted over the model's
+    whole joint box (`model_postures`: chapter 7 starts from the inbuilt kinematics, not from
+    their values at one trial's training angles only); without it (a recording whose fk columns
+    are all the FK there is), fitted to the recorded FK at every recorded posture."""
+    if model is not None:
+        name, fk, limits = model
+        tag = f"model:{name}:{np.asarray(limits).tobytes().hex()}:{alpha}"
+
+        def compute():
+            Q = model_postures(np.asarray(limits, float))
+            return fk_control_net(Q, np.asarray(fk(Q), float), alpha)
+    else:
+        tag = f"{rec.key}:all:{alpha}"
+
+        def compute():
+            return fk_control_net(rec.Q, rec.fk, alpha)
+    if not rec.key and model is None:
+        return compute()
+    path = cache_dir() / f"fknet-{hashlib.sha1(tag.encode()).hexdigest()[:16]}.npy"
     if path.is_file():
         try:
             return np.load(path, allow_pickle=False)
         except Exception:
             pass
-    C = fk_control_net(rec.Q[learn], rec.fk[learn], alpha)
+    C = compute()
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh:
             np.save(fh, C)
     return C
-

@@ -24,7 +24,7 @@ from suite.protocol import UsageError
 
 from .adapters import CHANNELS, Pretrained, cached_fk_net
 from .recording import N_DOF, N_LEARN, Recording, n_learn_of, robot_of
-from .sensors import SURROGATE, real_arm
+from .sensors import SURROGATE, inbuilt_fk, real_arm
 from .simulation import recording_of, simulated
 
 QUANTITY, UNIT = "position error", "mm"
@@ -49,15 +49,30 @@ def thin(idx: np.ndarray, cap) -> np.ndarray:
     return idx[np.linspace(0, len(idx) - 1, int(cap)).round().astype(int)]
 
 
-def _fills(rec, learn, coord_noise_m, robot=None) -> dict:
+def _fills(rec, learn, coord_noise_m, robot=None, p=None) -> dict:
     """The fill words (`learners.fill`) a chapter-7 cell measures, from its training data and
-    the nominal model `robot` (its joint ranges)."""
-    limits = (robot or robots.load(armar3.NAME)).joint_ranges
+    the nominal model `robot` (its joint ranges; default the ARMAR-IIIb)."""
+    robot = robot or robots.load(armar3.NAME)
+    limits = robot.joint_ranges
+    model = nominal_fk(rec, robot, p or {})
     return {"measured-noise": float(coord_noise_m.mean()),
             "measured-noise-max": float(coord_noise_m.max()),
             "measured-noise-per-coordinate": coord_noise_m.copy(),
-            "inbuilt-fk": lambda params: cached_fk_net(rec, learn, params.get("alpha")),
+            "inbuilt-fk": lambda params: cached_fk_net(rec, learn, params.get("alpha"), model),
             "joint-range": limits[:, 1] - limits[:, 0]}
+
+
+def nominal_fk(rec: Recording, robot, p: dict):
+    """(name, fk, joint ranges) of the inbuilt FK a cell's δ-rule starts from: the surrogate's
+    (the nominal ARMAR-IIIb at its FK point, sensors.SURROGATE["fk_point_m"] or the cell's), the
+    nominal model `robot` of a recording without fk columns; None for a recording with fk
+    columns (its FK is known only where it was recorded)."""
+    if rec.source == "simulated":
+        point = tuple(float(v) for v in p.get("fk_point_m", SURROGATE["fk_point_m"]))
+        return (f"{armar3.NAME}@{point}", inbuilt_fk(point).fk, robot.joint_ranges)
+    if rec.fk_recorded:
+        return None
+    return (robot.name, robot.fk, robot.joint_ranges)
 
 
 def _prepare(p, rec, seed):
@@ -92,7 +107,8 @@ def trials(cell) -> Data:
     parameters given as fill words (`learners.fill`): 'measured-noise-max' becomes the largest
     of the three per-coordinate means |vision - truth| of the training data (PLS-1's e_max, m),
     'measured-noise' their mean, 'measured-noise-per-coordinate' the three means, one per
-    output, 'inbuilt-fk' the control net of `adapters.fk_control_net` (δ-rule init),
+    output, 'inbuilt-fk' the control net of `adapters.cached_fk_net` (δ-rule init: the
+    nominal model's FK fitted over its whole joint box; `nominal_fk`),
     'joint-range' the range of each joint's limits (LWPR's norm_in: "the expected variation" of
     the inputs, as the library's documentation advises).
 
@@ -121,7 +137,7 @@ def trials(cell) -> Data:
                 range=float(np.linalg.norm(np.ptp(rec.mocap[learn], axis=0)) * 1000.0),
                 columns={"coord_noise_mm": float(coord_noise_m.max()) * 1000.0, "n_dof": rec.Q.shape[1],
                          "source": rec.source},
-                fills=_fills(rec, learn, coord_noise_m, robot_of(p)),
+                fills=_fills(rec, learn, coord_noise_m, robot_of(p), p),
                 prepare=_prepare(p, rec, cell.seed),
                 # LWPR leaves queries without a trustworthy receptive field unanswered (NaN):
                 # the tables count them as misses (Table 7.3), the metric scores the rest
