@@ -126,18 +126,20 @@ def trials_overview(trials: dict, *, title=""):
     ax = fig.add_subplot(1, 2, 1)
     x = np.asarray(trials["index"])
     for j in range(Q.shape[1]):
-        ax.plot(x, Q[:, j], lw=0.5, label=JOINTS[j])
+        ax.plot(x, Q[:, j], lw=0.5, label=JOINTS[j] if j < len(JOINTS) and Q.shape[1] == len(
+            JOINTS) else f"q{j + 1}")
     for k in np.unique(trial)[1:]:
         ax.axvline(x[np.argmax(trial == k)], color="k", lw=1)
-    ax.set_xlabel("sample (trials 1, 2, 3 one after another)")
+    labels = [str(k) for k in dict.fromkeys(trial.tolist())]   # in recorded order
+    ax.set_xlabel(f"sample (trials {', '.join(labels)} one after another)")
     ax.set_ylabel("joint angle (deg)")
     ax.set_title("(a) recorded joint angles", fontsize=9)
     ax.legend(fontsize=7, ncol=4, loc="lower right")
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
-    for k in np.unique(trial):
+    for i, k in enumerate(dict.fromkeys(trial.tolist())):
         sel = trial == k
-        color = TRIAL_COLORS.get(int(k), "k")
-        ax3.plot(*P[sel].T, lw=0.3, color=color, label=f"trial {int(k)}")
+        color = TRIAL_COLORS.get(k, f"C{i}")
+        ax3.plot(*P[sel].T, lw=0.3, color=color, label=f"trial {k}")
         ax3.add_collection3d(Line3DCollection(_box_edges(P[sel].min(0), P[sel].max(0)),
                                               colors=color, linewidths=1.2))
     ax3.set_xlabel("x (mm)")

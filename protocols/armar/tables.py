@@ -55,6 +55,17 @@ class TableProtocol(Protocol):
                 for c in out]
 
 
+def relabel_splits(splits, labels) -> tuple:
+    """`splits` with the thesis's trials "T1".."T3" (all three, in place) replaced by the
+    trials `labels` of a recording ("T<label>"); other splits ("train", "all", ...) kept."""
+    splits = tuple(splits)
+    if not set(TRIAL_SPLITS) <= set(splits) or list(labels) == [1, 2, 3]:
+        return splits
+    at = splits.index(TRIAL_SPLITS[0])
+    rest = [x for x in splits if x not in TRIAL_SPLITS]
+    return tuple(rest[:at]) + tuple(f"T{k}" for k in labels) + tuple(rest[at:])
+
+
 def by_trials(cells, path, labels) -> list:
     """The cells of a recording whose trials are `labels` (not the thesis's 1, 2, 3): each
     learner trained on every trial (train_trial) and tested on every trial (splits "T<label>"),
@@ -62,7 +73,6 @@ def by_trials(cells, path, labels) -> list:
     labels = list(labels)
     if labels == [1, 2, 3]:
         return cells
-    trial_splits = tuple(f"T{k}" for k in labels)
     out = []
     for c in cells:
         p = c.p
@@ -71,8 +81,8 @@ def by_trials(cells, path, labels) -> list:
             continue
         if "train_trial" in p and str(p["train_trial"]) != str(TRIAL_SPLITS[0][1:]):
             continue            # the first trial's cell stands for every trial's
-        if tuple(p.get("splits", ())) == TRIAL_SPLITS:
-            p["splits"] = trial_splits
+        if "splits" in p:
+            p["splits"] = relabel_splits(p["splits"], labels)
         for k in labels if "train_trial" in p else (None,):
             q = dict(p, train_trial=k) if k is not None else p
             out.append(dataclasses.replace(c, params=tuple(sorted(q.items()))))
@@ -128,8 +138,7 @@ def matrix_markdown(table, learner: str, thesis: dict | None = None, *, fk: str 
     ks = trial_labels(table)
     if ks != [1, 2, 3]:   # a recording's own trials: its K x K matrix, no thesis numbers
         thesis = thesis_fk = None
-        if tuple(splits) == TRIAL_SPLITS:
-            splits = tuple(f"T{k}" for k in ks)
+        splits = relabel_splits(splits, ks)
     head = "| test set | statistic | " + " | ".join(f"trained on T_L^{k}" for k in ks)
     head += " | FK |" if fk else " |"
     lines = [f"### {title or LABELS.get(learner, learner)}", "",
