@@ -169,14 +169,16 @@ def test_the_delta_rules_start_is_the_nominal_fk_over_the_whole_joint_box(name, 
     # issue 21: fitted at one trial's training angles only, the start was exact there and
     # hundreds of mm off elsewhere; fitted over the model's joint box it is the FK everywhere
     import learners
-    from protocols.armar import adapters, data, simulation
+    from protocols.armar import adapters, data
+    from protocols.armar.sensors import SURROGATE, inbuilt_fk
 
     monkeypatch.setenv("BODYSCHEMA_CACHE", str(tmp_path / "cache"))
-    if name == "armar3_left_arm":
-        rec, robot = simulation.simulated(0), robots.load(name)
-    else:
-        robot = robots.load(name)
-        rec, _ = own_arm(name, UR5E_OFFSETS, 0.01)
+    robot = robots.load(name)
+    rec, _ = own_arm(name, UR5E_OFFSETS if name == "ur5e" else (0.0,) * 7, 0.01)
+    if name == "armar3_left_arm":   # the surrogate's: its inbuilt FK point on the nominal arm
+        fk = inbuilt_fk(tuple(SURROGATE["fk_point_m"])).fk(rec.Q)
+        rec = Recording(rec.trial, rec.time, rec.Q, rec.vision, rec.mocap, fk, key="k")
+    else:                           # a file without fk columns, read with --set robot=ur5e
         rec = Recording(rec.trial, rec.time, rec.Q, rec.vision, rec.mocap, rec.fk,
                         source="file.csv", key="k")
     model = data.nominal_fk(rec, robot, {})
