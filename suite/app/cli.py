@@ -1,4 +1,5 @@
-"""`bodyschema` (also `python -m suite`): list, learners, robots, run, plot, report, view."""
+"""`bodyschema` (also `python -m suite`): list, learners, robots, run, data check, plot, report,
+view."""
 from __future__ import annotations
 
 import argparse
@@ -172,6 +173,62 @@ def cmd_cache(args) -> int:
     return 0
 
 
+def cmd_data_check(args) -> int:
+    """What the loader finds in a recording (trials, DoF, time spans and rates, Table 7.1's
+    statistics of vision and FK against the ground truth) and its problems; nothing is run."""
+    import robots
+    from protocols.armar import recording
+    from protocols.armar.simulation import channel_stats
+
+    if args.n_learn < 0:
+        raise UsageError(f"--n-learn must be a count of samples >= 0, got {args.n_learn}")
+    robot = (recording.checking_robot() if args.robot in (None, recording.armar3.NAME)
+             else robots.load(args.robot))
+    try:
+        rec = recording.check_recording(args.recording, args.n_learn, robot=robot,
+                                        allow_extra=args.allow_extra_columns)
+        problems = None
+    except recording.RecordingError as exc:
+        problems = str(exc)
+        try:  # what the loader could read despite the problems (none if the format is wrong)
+            rec, _ = recording._load(args.recording, robot, True, None)
+        except recording.RecordingError:
+            rec = None
+    print(f"recording {args.recording} checked with robot {robot.name} ({robot.n_dof} DoF)")
+    if rec is not None:
+        for line in describe_recording(rec, channel_stats):
+            print(line)
+    if problems is not None:
+        print(f"bodyschema: error: {problems}", file=sys.stderr)
+        return EXIT_USAGE
+    print(f"usable: no problems found (n_learn = {args.n_learn})")
+    return 0
+
+
+def describe_recording(rec, channel_stats) -> list[str]:
+    """The lines `data check` prints about a loaded recording."""
+    import numpy as np
+
+    lines = [f"{len(rec.trial):,} samples, {len(rec.trials)} trials, {rec.Q.shape[1]} DoF"]
+    if rec.extra_columns:
+        lines.append(f"columns beyond the format: {', '.join(rec.extra_columns)}")
+    lines.append("trial  samples    start s      end s   span s   median step s   rate Hz")
+    for k in rec.trials:
+        t = rec.time[rec.of(k)]
+        step = float(np.median(np.diff(t))) if len(t) > 1 else float("nan")
+        lines.append(f"{str(k):>5s} {len(t):8,d} {t[0]:10.3f} {t[-1]:10.3f} {t[-1] - t[0]:8.2f}"
+                     f" {step:15.5g} {1.0 / step if step > 0 else float('nan'):9.4g}")
+    fk = ("fk columns of the file" if rec.fk_recorded
+          else "no fk columns: the nominal model's FK at q1..qN")
+    lines.append("against the ground truth (mocap), mm (Table 7.1's statistics):")
+    lines.append("channel   mean     median   max      | mean |dx|  mean |dy|  mean |dz|")
+    for name, label in (("vision", "vision"), ("fk", "FK")):
+        s = channel_stats(rec, name)
+        lines.append(f"{label:7s} {s['all']['mean']:8.3f} {s['all']['median']:8.3f} "
+                     f"{s['all']['max']:8.3f}   {s['x']['mean']:9.3f}  {s['y']['mean']:9.3f}  "
+                     f"{s['z']['mean']:9.3f}")
+    lines.append(f"FK: {fk}")
+    return lines
 
 
 def _run_command(pid: str, scale: str, out: Path) -> str:
@@ -273,6 +330,21 @@ def parser() -> argparse.ArgumentParser:
                           "LocalCluster of --jobs workers here")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(fn=cmd_run)
+    data = sub.add_parser("data", help="inspect a recording file (--data) without running")
+    dsub = data.add_subparsers(dest="action", required=True)
+    check = dsub.add_parser("check", help="what the loader finds in a recording, and its "
+                            "problems (exit 2 when it cannot be used)")
+    check.add_argument("recording", help="a recording file (CSV or NPZ, the format of "
+                       "protocols/armar/recording.py)")
+    check.add_argument("--robot", help="the robot the plausibility checks use: a named robot "
+                       "(see `bodyschema robots`) or an MJCF file (default: ARMAR-IIIb's left "
+                       "arm)")
+    check.add_argument("--n-learn", type=int, default=5000, metavar="N",
+                       help="samples of each trial for learning: each trial needs more "
+                            "(default 5000, as --set n_learn)")
+    check.add_argument("--allow-extra-columns", action="store_true",
+                       help="ignore columns beyond the format instead of refusing them")
+    check.set_defaults(fn=cmd_data_check)
     plot = sub.add_parser("plot", help="redraw figure and claims from an existing results.csv")
     plot.add_argument("protocol")
     plot.add_argument("--scale", default="full", choices=SCALES,

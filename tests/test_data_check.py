@@ -1,0 +1,92 @@
+"""`bodyschema data check REC [--robot R]`: what the loader finds in a recording and its
+problems, without running a cell (exit 0 usable, 2 otherwise)."""
+import re
+
+import numpy as np
+import pytest
+
+import robots
+from protocols.armar import recording
+from protocols.armar.recording import Recording, write_recording
+from protocols.armar.simulation import channel_stats
+from suite.app import cli
+
+
+def synthetic(robot=None, sizes=(700, 600, 800), noise_m=0.01, seed=0) -> Recording:
+    """Trials of the given sizes at 30, 15 and 60 Hz at random angles of `robot` (default the
+    chapter's ARMAR-IIIb); truth its FK, vision with noise, the FK off by (50, 10, -20) mm."""
+    robot = robot or recording.checking_robot()
+    lim = robot.joint_ranges
+    rng = np.random.default_rng(seed)
+    n = sum(sizes)
+    Q = rng.uniform(lim[:, 0], lim[:, 1], (n, robot.n_dof))
+    P = robot.fk(Q)
+    trial = np.repeat([1, 2, 3], sizes)
+    time = np.concatenate([np.arange(m) / hz for m, hz in zip(sizes, (30.0, 15.0, 60.0))])
+    return Recording(trial, time, Q, P + rng.normal(0.0, noise_m, P.shape), P,
+                     P + [0.05, 0.01, -0.02])
+
+
+def numbers(line: str) -> list[float]:
+    return [float(x.replace(",", "")) for x in re.findall(r"-?[\d,]*\.?\d+(?:e-?\d+)?", line)]
+
+
+def test_a_usable_recording_prints_trials_rates_and_table_7_1s_statistics(tmp_path, capsys):
+    rec = synthetic()
+    path = write_recording(rec, tmp_path / "rec.csv")
+    assert cli.main(["data", "check", str(path), "--n-learn", "500"]) == 0
+    out, err = capsys.readouterr()
+    assert err == ""
+    assert "2,100 samples, 3 trials, 7 DoF" in out
+    rows = {int(numbers(l)[0]): numbers(l) for l in out.splitlines()
+            if re.match(r"\s+[123]\s+\d", l)}
+    for k, (m, hz) in {1: (700, 30), 2: (600, 15), 3: (800, 60)}.items():
+        assert rows[k][1] == m and rows[k][-1] == pytest.approx(hz, rel=1e-3)
+        assert rows[k][3] == pytest.approx((m - 1) / hz, abs=1e-3)
+    loaded = recording.load_recording(path)
+    for label, channel in (("vision", "vision"), ("FK", "fk")):
+        line = next(l for l in out.splitlines() if l.startswith(label + " "))
+        s = channel_stats(loaded, channel)
+        want = [s["all"]["mean"], s["all"]["median"], s["all"]["max"],
+                s["x"]["mean"], s["y"]["mean"], s["z"]["mean"]]
+        assert numbers(line) == pytest.approx(want, abs=5e-4)
+    # the FK's injected offset shows in its per-coordinate means (mm)
+    fk = numbers(next(l for l in out.splitlines() if l.startswith("FK ")))
+    assert fk[3:] == pytest.approx([50.0, 10.0, 20.0], abs=0.01)
+    assert "fk columns of the file" in out and "usable" in out
+
+
+def test_a_broken_recording_exits_2_with_its_problems_and_what_was_found(tmp_path, capsys):
+    rec = synthetic()
+    path = write_recording(Recording(rec.trial, rec.time * 1000.0, np.degrees(rec.Q), rec.vision,
+                                     rec.mocap, rec.fk), tmp_path / "bad.npz")
+    assert cli.main(["data", "check", str(path), "--n-learn", "650"]) == 2
+    out, err = capsys.readouterr()
+    assert "looks like degrees" in err and "looks like milliseconds" in err
+    assert "each trial needs more than n_learn = 650 rows" in err and "trial 2: 600 rows" in err
+    assert "2,100 samples, 3 trials, 7 DoF" in out and "usable" not in out
+
+
+def test_a_missing_or_garbage_file_exits_2_without_a_traceback(tmp_path, capsys):
+    assert cli.main(["data", "check", str(tmp_path / "nope.csv")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"\x80\x04garbage" * 10)
+    assert cli.main(["data", "check", str(junk)]) == 2
+    out, err = capsys.readouterr()
+    assert "pickle, which is never loaded" in err and "Traceback" not in err
+    assert "samples" not in out
+
+
+def test_robot_by_name_or_mjcf_path_checks_against_that_robot(tmp_path, capsys):
+    panda = robots.load("panda")
+    path = write_recording(synthetic(panda), tmp_path / "panda.csv")
+    # the default robot (ARMAR-IIIb) finds the Panda's angles outside its ranges
+    assert cli.main(["data", "check", str(path), "--n-learn", "500"]) == 2
+    assert "armar3_left_arm" in capsys.readouterr().err
+    mjcf = robots.available()["panda"].path
+    for robot in ("panda", str(mjcf)):
+        assert cli.main(["data", "check", str(path), "--n-learn", "500", "--robot", robot]) == 0
+        assert "usable" in capsys.readouterr().out
+    assert cli.main(["data", "check", str(path), "--robot", "no-such-arm"]) == 2
+    assert "unknown robot 'no-such-arm'" in capsys.readouterr().err
