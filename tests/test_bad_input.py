@@ -178,11 +178,11 @@ def test_decomposition_specs_are_checked_before_any_cell(tmp_path, capsys):
 
 # -- strictness where promised: --data on a protocol that reads no file, unknown --set keys ------
 
-READERS = ("fig-7.1, fig-7.3, fig-7.4, table-7.1, table-7.2, table-7.3, table-7.4, table-7.5, "
+READERS = ("fig-7.1, fig-7.3, fig-7.4, fig-7.5, table-7.1, table-7.2, table-7.3, table-7.4, table-7.5, "
            "table-7.6")
 
 
-@pytest.mark.parametrize("pid", ["fig-6.3a", "fig-7.5"])   # fig-7.5 computes its own trial
+@pytest.mark.parametrize("pid", ["fig-6.3a"])
 def test_data_on_a_protocol_that_reads_no_file_exits_2_naming_those_that_do(pid, tmp_path,
                                                                               capsys):
     rec = tmp_path / "rec.csv"
@@ -234,7 +234,8 @@ def test_set_keys_are_the_grid_fixed_variants_schedule_options_and_data_declared
     assert "learner" not in keys and "batch_size" not in keys      # a batch protocol
     online = runner.settable(protocols.get("fig-6.8"), "smoke")
     assert {"batch_size", "checkpoints", "n_checkpoints", "start_robot"} <= set(online)
-    assert "data_path" not in runner.settable(protocols.get("fig-7.5"), "smoke")
+    assert "data_path" in runner.settable(protocols.get("fig-7.5"), "smoke")   # its qik columns
+    assert "data_path" not in runner.settable(protocols.get("fig-6.3a"), "smoke")
 
 
 def test_run_all_gives_each_protocol_the_set_keys_it_has_and_refuses_one_none_has(

@@ -1,6 +1,10 @@
 """`bodyschema data check REC [--robot R]`: what the loader finds in a recording and its
-problems, without running a cell (exit 0 usable, 2 otherwise)."""
+problems, without running a cell (exit 0 usable, 2 otherwise); and fig-7.5 on a recording that
+carries the IK's joint angles (qik1 ... qikN), refused naming them when it does not."""
+import json
 import re
+
+import pandas as pd
 
 import numpy as np
 import pytest
@@ -90,3 +94,64 @@ def test_robot_by_name_or_mjcf_path_checks_against_that_robot(tmp_path, capsys):
         assert "usable" in capsys.readouterr().out
     assert cli.main(["data", "check", str(path), "--robot", "no-such-arm"]) == 2
     assert "unknown robot 'no-such-arm'" in capsys.readouterr().err
+
+
+def with_ik(rec: Recording, path, shift_deg, noise_deg=0.2, drop=(), seed=1):
+    """`rec` as NPZ with columns qik1 ... qik7 = q + shift_deg + Gaussian noise (deg), but those
+    in `drop`."""
+    write_recording(rec, path)
+    with np.load(path) as npz:
+        cols = dict(npz)
+    rng = np.random.default_rng(seed)
+    ik = rec.Q + np.radians(np.asarray(shift_deg, float) + rng.normal(0, noise_deg, rec.Q.shape))
+    cols.update({f"qik{j + 1}": ik[:, j] for j in range(rec.Q.shape[1])
+                 if f"qik{j + 1}" not in drop})
+    np.savez(path, **cols)
+    return path
+
+
+def run_fig_7_5(path, out, *extra):
+    return cli.main(["run", "fig-7.5", "--scale", "smoke", "--jobs", "1", "--out", str(out),
+                     "--quiet", "--no-cache", "--data", str(path), *extra])
+
+
+def test_fig_7_5_on_a_recording_reports_the_injected_joint_shift(tmp_path, capsys):
+    shift = [0.0, 0.0, 0.0, 4.0, -2.5, 0.0, 0.0]
+    path = with_ik(synthetic(), tmp_path / "rec.npz", shift)
+    assert run_fig_7_5(path, tmp_path / "out") == 0
+    table = pd.read_csv(tmp_path / "out" / "fig-7.5" / "results.csv")
+    row = table.iloc[0]
+    got = [row[f"shift_deg_{j}"] for j in range(1, 8)]
+    assert got == pytest.approx(shift, abs=0.15)   # 30 frames of 0.2° noise: median within 0.15°
+    assert (table["source"] == str(path.resolve())).all()
+    # |IK - recorded| per joint: joint 4's mean is its shift
+    j4 = table.set_index("split").loc["joint_4", "mean"]
+    assert j4 == pytest.approx(4.0, abs=0.15)
+    claims = (tmp_path / "out" / "fig-7.5" / "claims.json").read_text()
+    assert '"elbow-shift-7deg"' in claims
+    # the elbow shift of 4° is not the thesis's 7°: the claim is measured on the file, not the
+    # surrogate (whose run reproduces it)
+    verdicts = {c["id"]: c["reproduced"] for c in json.loads(claims)["claims"]}
+    assert verdicts["elbow-shift-7deg"] is False
+
+
+@pytest.mark.parametrize("drop", [tuple(f"qik{j}" for j in range(1, 8)), ("qik4", "qik7")])
+def test_fig_7_5_on_a_recording_without_the_ik_columns_exits_2_naming_them(drop, tmp_path,
+                                                                            capsys):
+    path = with_ik(synthetic(), tmp_path / "rec.npz", [0.0] * 7, drop=drop)
+    assert run_fig_7_5(path, tmp_path / "out") == 2
+    err = capsys.readouterr().err
+    assert f"missing columns: {', '.join(drop)};" in err and "qik1 ... qik7" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_fig_7_5_refuses_other_unknown_columns_unless_allowed(tmp_path, capsys):
+    path = with_ik(synthetic(), tmp_path / "rec.npz", [0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0])
+    with np.load(path) as npz:
+        cols = dict(npz)
+    np.savez(path, **cols, comment=np.zeros(len(cols["trial"])))
+    assert run_fig_7_5(path, tmp_path / "out") == 2
+    assert "unknown columns: comment" in capsys.readouterr().err
+    assert run_fig_7_5(path, tmp_path / "out2", "--set", "allow_extra_columns=true") == 0
+    table = pd.read_csv(tmp_path / "out2" / "fig-7.5" / "results.csv")
+    assert table.iloc[0]["shift_deg_4"] == pytest.approx(3.0, abs=0.15)

@@ -8,7 +8,9 @@ capture registered onto the vision).
 """
 from __future__ import annotations
 
+import hashlib
 import inspect
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -18,11 +20,13 @@ import robots
 from robots import armar3
 from suite.data import DATA_PATH, Data, TestSet, measures, reads, reads_files
 from suite.ik import resolved_rate_ik
+from suite.io import read_input
 from suite.metrics import euclidean_errors
 from suite.protocol import UsageError
 
 from .adapters import CHANNELS, Pretrained, cached_fk_net
-from .recording import N_DOF, N_LEARN, Recording
+from .recording import (ALLOW_EXTRA, N_DOF, N_LEARN, Recording, RecordingError, _problems,
+                        _read_columns, allow_extra_columns, load_recording)
 from .sensors import SURROGATE, real_arm
 from .simulation import recording_of, simulated
 
@@ -265,20 +269,87 @@ class MarkerModel:
         return out
 
 
-@reads("trial", "start_s", "length_s", "every", "ik_iter", *SURROGATE)  # no recording file
+IK_PREFIX = "qik"  # a recording's columns qik1 ... qikN: the joint angles IK found, rad
+
+
+def ik_columns(n_dof: int = N_DOF) -> list[str]:
+    """The columns of a recording that Fig. 7.5 reads beside the format's: qik1 ... qikN."""
+    return [f"{IK_PREFIX}{j}" for j in range(1, n_dof + 1)]
+
+
+def joint_recording(path, allow_extra: bool = False,
+                    digest: str | None = None) -> tuple[Recording, np.ndarray]:
+    """Fig. 7.5's inputs from a recording file: the recording (`recording.load_recording`: format
+    and units) and its columns qik1 ... qikN (`ik_columns`), the joint angles (rad, chain order
+    as q1 ... qN) that the motion-capture software's IK reconstructed from the markers of the
+    arm's links, one row per sample. A file without them, with non-finite values in them, or with
+    columns beyond these and the format's (unless `allow_extra`), raises RecordingError naming
+    them. `digest`: the SHA-256 the contents must have (`Cell.file_digest`)."""
+    path = Path(path)
+    raw = read_input(path, "recording", RecordingError)
+    found = hashlib.sha256(raw).hexdigest()
+    if digest is not None and found != digest:
+        raise RecordingError(f"recording {path}: changed since the run was prepared (its cells "
+                             "are keyed by the contents it had then); run the command again")
+    # the same contents (by digest), so the recording is the one of `raw`
+    rec = load_recording(path, allow_extra=True, digest=found)
+    names = ik_columns(rec.Q.shape[1])
+    problems = []
+    missing = [c for c in names if c not in rec.extra_columns]
+    if missing:
+        problems.append(f"missing columns: {', '.join(missing)}; Fig. 7.5 compares the encoders "
+                        f"with the joint angles IK reconstructs from the motion capture's link "
+                        f"markers: add them as columns {names[0]} ... {names[-1]} (rad, one per "
+                        "joint in the order of q1 ...), or run it without --data (the surrogate)")
+    other = [c for c in rec.extra_columns if c not in names]
+    if other and not allow_extra:
+        problems.append(f"unknown columns: {', '.join(other)} (not in the format nor Fig. 7.5's "
+                        f"{names[0]} ... {names[-1]}): remove them, or let them through "
+                        f"(ignored) with --set {ALLOW_EXTRA}=true")
+    if problems:
+        raise _problems(path, problems)
+    cols = _read_columns(path, raw)
+    Q_ik = np.column_stack([np.asarray(cols[c], dtype=float) for c in names])
+    bad = np.flatnonzero(~np.isfinite(Q_ik).all(axis=1))
+    if len(bad):
+        raise _problems(path, [f"{len(bad)} rows with NaN or inf values in "
+                               f"{names[0]} ... {names[-1]} (data rows "
+                               f"{', '.join(str(i + 1) for i in bad[:10])}"
+                               f"{' ...' if len(bad) > 10 else ''})"])
+    return rec, Q_ik
+
+
+@reads("trial", "start_s", "length_s", "every", "ik_iter", "allow_extra_columns", *SURROGATE)
+@reads_files(DATA_PATH)
 def joint_validation(cell) -> Data:
     """Fig. 7.5: the encoders' readings against joint angles that IK reconstructs from the
-    motion-capture markers of the arm's links (l. 2975-2977). The real arm carries the markers
-    `mocap_<link>_<k>` displaced by MARKER_PLACEMENT_M (seeded) from where the nominal model
-    puts them; the motion capture sees them (noise as for the wrist) in the torso frame; IK
-    (damped least squares on all markers of the nominal model, warm-started from the previous
-    frame) finds the angles. Splits "joint_<j>": |IK - recorded| in degrees; columns the
-    signed median shift per joint; artifacts the time series."""
+    motion-capture markers of the arm's links (l. 2975-2977), over `length_s` s of `trial` from
+    `start_s`, every `every`-th frame. Splits "joint_<j>": |IK - recorded| in degrees; columns
+    the signed median shift per joint; artifacts the time series.
+
+    On a recording (`data_path`): its columns qik1 ... qikN are the IK angles
+    (`joint_recording`; a file without them is refused naming them). On the surrogate: the real
+    arm carries the markers `mocap_<link>_<k>` displaced by MARKER_PLACEMENT_M (seeded) from
+    where the nominal model puts them; the motion capture sees them (noise as for the wrist) in
+    the torso frame; IK (damped least squares on all markers of the nominal model, warm-started
+    from the previous frame) finds the angles."""
     p = cell.p
+    trial, window = int(p.get("trial", 2)), (float(p.get("start_s", 0.0)),
+                                             float(p.get("length_s", 120.0)), int(p.get("every", 6)))
+    if p.get(DATA_PATH):
+        rec, Q_ik_all = joint_recording(p[DATA_PATH], allow_extra_columns(p),
+                                        cell.file_digest(DATA_PATH))
+        if trial not in rec.trials:
+            raise UsageError(f"trial {trial} is not in the recording (trials {rec.trials}); "
+                             "choose one with --set trial=K")
+        sel = excerpt_index(rec, trial, *window)
+        if len(sel) == 0:
+            raise UsageError(f"trial {trial} of the recording has no samples from "
+                             f"{window[0]:g} s for {window[1]:g} s (start_s, length_s)")
+        return _joint_data(rec.time[sel], rec.Q[sel], Q_ik_all[sel], rec.source)
     prm = {**SURROGATE, **{k: p[k] for k in SURROGATE if k in p}}
     rec = simulated(cell.seed, **{k: p[k] for k in SURROGATE if k in p})
-    sel = excerpt_index(rec, int(p.get("trial", 2)), float(p.get("start_s", 0.0)),
-                        float(p.get("length_s", 120.0)), int(p.get("every", 6)))
+    sel = excerpt_index(rec, trial, *window)
     Q = rec.Q[sel]
     nominal = robots.load(armar3.NAME, site="wrist_marker")
     names = [f"mocap_{link}_{k}" for link in armar3.LINKS for k in (1, 2, 3)]
@@ -295,18 +366,25 @@ def joint_validation(cell) -> Data:
         q, _ = resolved_rate_ik(model, target, q, lim, damping=1e-3, max_step=0.2, tol=1e-7,
                                 max_iter=int(p.get("ik_iter", 25)))
         Q_ik[i] = q
+    data = _joint_data(rec.time[sel], Q, Q_ik, "simulated")
+    data.artifacts["joints"]["offsets_deg"] = np.asarray(prm["offsets_deg"], float)
+    return data
+
+
+def _joint_data(time, Q, Q_ik, source: str) -> Data:
+    """Fig. 7.5's data from the recorded angles Q and the IK angles Q_ik (rad) at `time`."""
+    n_dof = Q.shape[1]
     diff = np.degrees(Q_ik - Q)
     tests = {f"joint_{j + 1}": TestSet(np.degrees(Q_ik[:, j:j + 1]), np.degrees(Q[:, j:j + 1]))
-             for j in range(N_DOF)}
+             for j in range(n_dof)}
     shift_deg = np.median(diff, axis=0)
     absdiff = np.abs(diff).mean(axis=0)
-    columns = {f"shift_deg_{j + 1}": float(shift_deg[j]) for j in range(N_DOF)}
+    columns = {f"shift_deg_{j + 1}": float(shift_deg[j]) for j in range(n_dof)}
     columns.update({"lateral_over_proximal": float(absdiff[4:].mean() / absdiff[:3].mean()),
-                    "n_dof": N_DOF, "source": "simulated"})
+                    "n_dof": n_dof, "source": source})
     data = Data(np.degrees(Q_ik), np.degrees(Q), tests, "joint angle difference", "deg",
                 lambda pred, truth: euclidean_errors(pred, truth), columns=columns)
-    data.artifacts = {"joints": {"time": rec.time[sel], "recorded": Q, "ik": Q_ik,
-                                 "offsets_deg": np.asarray(prm["offsets_deg"], float)}}
+    data.artifacts = {"joints": {"time": time, "recorded": Q, "ik": Q_ik}}
     return data
 
 

@@ -1,9 +1,12 @@
 """Fig. 7.5: the left arm's encoders against joint angles reconstructed by IK from the
-motion-capture markers (thesis l. 2971-2978)."""
+motion-capture markers (thesis l. 2971-2978), on the surrogate or on a recording with the IK's
+angles as columns qik1 ... qikN (`--data PATH`, `data.joint_recording`)."""
 from suite import claims
-from suite.protocol import Claim, Scale
+from suite.protocol import Claim, Protocol, Scale
 
+from .data import joint_recording
 from .figures import joint_validation
+from .recording import allow_extra_columns
 from .tables import TableProtocol
 
 OBSERVED_IK = "protocols.armar.adapters:Observed:channel=ik"  # the IK angles are its test inputs
@@ -14,7 +17,20 @@ def figure(table, protocol, artifacts):
                             "motion capture (dotted), trial 2, 120 s")
 
 
-PROTOCOL = TableProtocol(
+class JointProtocol(TableProtocol):
+    """Fig. 7.5's protocol: a `data_path` is checked before any cell runs for what Fig. 7.5
+    reads (`data.joint_recording`: the format, its units, and the columns qik1 ... qikN, which
+    the tables' check would refuse as unknown); a file without them stops the run naming them."""
+
+    def cells(self, scale: str = "full", seed: int = 0, learners=None, overrides=None):
+        out = Protocol.cells(self, scale, seed, learners, overrides)
+        for path, allow in sorted({(c.p["data_path"], allow_extra_columns(c.p))
+                                   for c in out if c.p.get("data_path")}):
+            joint_recording(path, allow)
+        return out
+
+
+PROTOCOL = JointProtocol(
     id="fig-7.5",
     title="ARMAR-IIIb: recorded joint angles against IK from motion capture",
     thesis_ref="Fig. 7.5, section 7.1.3 (l. 2971-2978)",
@@ -25,7 +41,8 @@ PROTOCOL = TableProtocol(
                  "trial 2, every 6th frame. Rows joint_<j>: |IK - recorded| in degrees; columns "
                  "shift_deg_<j>: the signed median shift; lateral_over_proximal: mean "
                  "|IK - recorded| of the under arm and wrist joints over that of the shoulder and "
-                 "upper-arm joints."),
+                 "upper-arm joints. On a recording (--data): its columns qik1 ... qikN (rad) are the "
+                 "IK's angles, compared with q1 ... qN over the same window."),
     data="protocols.armar.data:joint_validation",
     learners=(OBSERVED_IK,),
     fixed={"robot": "armar3_left_arm", "splits": tuple(f"joint_{j}" for j in range(1, 8)),
