@@ -58,6 +58,7 @@ def test_a_usable_recording_prints_trials_rates_and_table_7_1s_statistics(tmp_pa
     fk = numbers(next(l for l in out.splitlines() if l.startswith("FK ")))
     assert fk[3:] == pytest.approx([50.0, 10.0, 20.0], abs=0.01)
     assert "fk columns of the file" in out and "usable" in out
+    assert "fig-7.5: missing columns: qik1, qik2, qik3, qik4, qik5, qik6, qik7 (" in out
 
 
 def test_a_broken_recording_exits_2_with_its_problems_and_what_was_found(tmp_path, capsys):
@@ -118,6 +119,13 @@ def run_fig_7_5(path, out, *extra):
 def test_fig_7_5_on_a_recording_reports_the_injected_joint_shift(tmp_path, capsys):
     shift = [0.0, 0.0, 0.0, 4.0, -2.5, 0.0, 0.0]
     path = with_ik(synthetic(), tmp_path / "rec.npz", shift)
+    # the IK columns are optional columns of the format: the tables' check accepts them
+    assert recording.check_recording(path, 500).extra_columns == ()
+    # data check sees the columns and the shift
+    assert cli.main(["data", "check", str(path), "--n-learn", "500"]) == 0
+    line = next(l for l in capsys.readouterr().out.splitlines() if l.startswith("fig-7.5"))
+    assert "qik1 ... qik7 present" in line
+    assert numbers(line.partition("deg:")[2]) == pytest.approx(shift, abs=0.1)
     assert run_fig_7_5(path, tmp_path / "out") == 0
     table = pd.read_csv(tmp_path / "out" / "fig-7.5" / "results.csv")
     row = table.iloc[0]

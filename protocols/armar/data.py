@@ -25,7 +25,7 @@ from suite.metrics import euclidean_errors
 from suite.protocol import UsageError
 
 from .adapters import CHANNELS, Pretrained, cached_fk_net
-from .recording import (ALLOW_EXTRA, N_DOF, N_LEARN, Recording, RecordingError, _problems,
+from .recording import (N_DOF, N_LEARN, Recording, RecordingError, _problems,
                         _read_columns, allow_extra_columns, load_recording)
 from .sensors import SURROGATE, real_arm
 from .simulation import recording_of, simulated
@@ -282,9 +282,9 @@ def joint_recording(path, allow_extra: bool = False,
     """Fig. 7.5's inputs from a recording file: the recording (`recording.load_recording`: format
     and units) and its columns qik1 ... qikN (`ik_columns`), the joint angles (rad, chain order
     as q1 ... qN) that the motion-capture software's IK reconstructed from the markers of the
-    arm's links, one row per sample. A file without them, with non-finite values in them, or with
-    columns beyond these and the format's (unless `allow_extra`), raises RecordingError naming
-    them. `digest`: the SHA-256 the contents must have (`Cell.file_digest`)."""
+    arm's links, one row per sample (optional columns of the format, which the tables ignore). A
+    file without them or with non-finite values in them raises RecordingError naming them;
+    `allow_extra` lets columns beyond the format through. `digest`: the SHA-256 the contents must have (`Cell.file_digest`)."""
     path = Path(path)
     raw = read_input(path, "recording", RecordingError)
     found = hashlib.sha256(raw).hexdigest()
@@ -292,23 +292,16 @@ def joint_recording(path, allow_extra: bool = False,
         raise RecordingError(f"recording {path}: changed since the run was prepared (its cells "
                              "are keyed by the contents it had then); run the command again")
     # the same contents (by digest), so the recording is the one of `raw`
-    rec = load_recording(path, allow_extra=True, digest=found)
+    rec = load_recording(path, allow_extra=allow_extra, digest=found)
     names = ik_columns(rec.Q.shape[1])
-    problems = []
-    missing = [c for c in names if c not in rec.extra_columns]
-    if missing:
-        problems.append(f"missing columns: {', '.join(missing)}; Fig. 7.5 compares the encoders "
-                        f"with the joint angles IK reconstructs from the motion capture's link "
-                        f"markers: add them as columns {names[0]} ... {names[-1]} (rad, one per "
-                        "joint in the order of q1 ...), or run it without --data (the surrogate)")
-    other = [c for c in rec.extra_columns if c not in names]
-    if other and not allow_extra:
-        problems.append(f"unknown columns: {', '.join(other)} (not in the format nor Fig. 7.5's "
-                        f"{names[0]} ... {names[-1]}): remove them, or let them through "
-                        f"(ignored) with --set {ALLOW_EXTRA}=true")
-    if problems:
-        raise _problems(path, problems)
     cols = _read_columns(path, raw)
+    missing = [c for c in names if c not in cols]
+    if missing:
+        raise _problems(path, [
+            f"missing columns: {', '.join(missing)}; Fig. 7.5 compares the encoders with the "
+            "joint angles IK reconstructs from the motion capture's link markers: add them as "
+            f"columns {names[0]} ... {names[-1]} (rad, one per joint in the order of q1 ...), or "
+            "run it without --data (the surrogate)"])
     Q_ik = np.column_stack([np.asarray(cols[c], dtype=float) for c in names])
     bad = np.flatnonzero(~np.isfinite(Q_ik).all(axis=1))
     if len(bad):

@@ -19,8 +19,9 @@ def figure(table, protocol, artifacts):
 
 class JointProtocol(TableProtocol):
     """Fig. 7.5's protocol: a `data_path` is checked before any cell runs for what Fig. 7.5
-    reads (`data.joint_recording`: the format, its units, and the columns qik1 ... qikN, which
-    the tables' check would refuse as unknown); a file without them stops the run naming them."""
+    reads (`data.joint_recording`: the format, its units and the columns qik1 ... qikN, but not
+    the tables' n_learn rows per trial: Fig. 7.5 does not split a trial); a file without the
+    columns stops the run naming them."""
 
     def cells(self, scale: str = "full", seed: int = 0, learners=None, overrides=None):
         out = Protocol.cells(self, scale, seed, learners, overrides)

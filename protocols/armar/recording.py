@@ -12,6 +12,8 @@ columns
     vision_x, vision_y, vision_z   the hand as stereo vision saw it, torso frame, m
     mocap_x, mocap_y, mocap_z      ground truth (motion capture) in the same torso frame, m:
                               register it first, e.g. with `sensors.register(mocap, vision)`
+    qik1 ... qik7             optional, read by Fig. 7.5 only: the joint angles the motion
+                              capture's IK reconstructed from the link markers, rad
     fk_x, fk_y, fk_z          optional: the inbuilt FK's prediction at q1..q7, m; without them
                               the nominal model's point sensors.SURROGATE["fk_point_m"] is used
 
@@ -326,7 +328,8 @@ def _parse(path: Path, data: bytes, n_dof: int) -> Recording:
     if fk is None:
         fk = inbuilt_fk(tuple(SURROGATE["fk_point_m"])).fk(Q)
     pos = 2 + n_dof
-    extra = tuple(c for c in cols if c not in need and c not in fk_cols)
+    ik_cols = [f"qik{j}" for j in range(1, n_dof + 1)]  # Fig. 7.5's (data.joint_recording)
+    extra = tuple(c for c in cols if c not in need and c not in fk_cols and c not in ik_cols)
     return Recording(trial.astype(int), time, Q, table[:, pos:pos + 3], table[:, pos + 3:pos + 6],
                      fk, fk_recorded=bool(partial_fk), extra_columns=extra)
 

@@ -201,8 +201,27 @@ def cmd_data_check(args) -> int:
     if problems is not None:
         print(f"bodyschema: error: {problems}", file=sys.stderr)
         return EXIT_USAGE
+    print(_ik_line(args.recording, args.allow_extra_columns))
     print(f"usable: no problems found (n_learn = {args.n_learn})")
     return 0
+
+
+def _ik_line(path, allow_extra: bool) -> str:
+    """Whether fig-7.5 can run on the recording at `path` (its IK columns), and what it finds."""
+    import numpy as np
+
+    from protocols.armar import data, recording
+
+    try:
+        rec, Q_ik = data.joint_recording(path, allow_extra)
+    except recording.RecordingError as exc:
+        why = str(exc).partition(": ")[2].partition(";")[0]
+        return f"fig-7.5: {why} (the IK's joint angles): fig-7.5 refuses this file, the tables " \
+               "do not need them"
+    shift = np.median(np.degrees(Q_ik - rec.Q), axis=0)
+    names = data.ik_columns(rec.Q.shape[1])
+    return (f"fig-7.5: IK columns {names[0]} ... {names[-1]} present; median IK - recorded over "
+            "all samples, deg: " + ", ".join(f"{v:+.2f}" for v in shift))
 
 
 def describe_recording(rec, channel_stats) -> list[str]:
