@@ -163,3 +163,23 @@ def test_fig_7_5_refuses_other_unknown_columns_unless_allowed(tmp_path, capsys):
     assert run_fig_7_5(path, tmp_path / "out2", "--set", "allow_extra_columns=true") == 0
     table = pd.read_csv(tmp_path / "out2" / "fig-7.5" / "results.csv")
     assert table.iloc[0]["shift_deg_4"] == pytest.approx(3.0, abs=0.15)
+
+
+def test_fig_7_5_on_an_overwritten_recording_is_a_new_experiment(tmp_path, capsys):
+    path, out = tmp_path / "rec.npz", tmp_path / "out"
+    args = ["run", "fig-7.5", "--scale", "smoke", "--jobs", "1", "--out", str(out), "--quiet",
+            "--data", str(path)]
+
+    def run():
+        assert cli.main(args) == 0
+        manifest = json.loads((out / "fig-7.5" / "manifest.json").read_text())
+        shift = pd.read_csv(out / "fig-7.5" / "results.csv").iloc[0]["shift_deg_4"]
+        return manifest["cached_cells"], shift
+
+    with_ik(synthetic(), path, [0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0])
+    cached, shift = run()
+    assert cached == 0 and shift == pytest.approx(4.0, abs=0.15)
+    with_ik(synthetic(), path, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])   # the same path
+    cached, shift = run()
+    assert cached == 0 and shift == pytest.approx(1.0, abs=0.15)
+    assert run() == (1, shift)                                          # unchanged: cached
