@@ -8,7 +8,6 @@ capture registered onto the vision).
 """
 from __future__ import annotations
 
-import hashlib
 import inspect
 import itertools
 from pathlib import Path
@@ -21,14 +20,13 @@ import robots
 from robots import armar3
 from suite.data import DATA_PATH, Data, TestSet, measures, reads, reads_files
 from suite.ik import resolved_rate_ik
-from suite.io import read_input
 from suite.metrics import euclidean_errors
 from suite.protocol import UsageError
 
 from .adapters import CHANNELS, Pretrained, cached_fk_net
 from .recording import (N_DOF, N_LEARN, Recording, RecordingError, _problems,
                         _read_columns, allow_extra_columns, load_recording, n_learn_of,
-                        robot_of)
+                        read_recording_bytes, robot_of)
 from .sensors import SURROGATE, inbuilt_fk, real_arm
 from .simulation import recording_of, simulated
 
@@ -304,13 +302,10 @@ def joint_recording(path, allow_extra: bool = False,
     as q1 ... qN) that the motion-capture software's IK reconstructed from the markers of the
     arm's links, one row per sample (optional columns of the format, which the tables ignore). A
     file without them or with non-finite values in them raises RecordingError naming them;
-    `allow_extra` lets columns beyond the format through. `digest`: the SHA-256 the contents must have (`Cell.file_digest`)."""
+    `allow_extra` lets columns beyond the format through; `digest`: the SHA-256 the contents
+    must have (`Cell.file_digest`)."""
     path = Path(path)
-    raw = read_input(path, "recording", RecordingError)
-    found = hashlib.sha256(raw).hexdigest()
-    if digest is not None and found != digest:
-        raise RecordingError(f"recording {path}: changed since the run was prepared (its cells "
-                             "are keyed by the contents it had then); run the command again")
+    raw, found = read_recording_bytes(path, digest)
     # the same contents (by digest), so the recording is the one of `raw`
     rec = load_recording(path, allow_extra=allow_extra, digest=found)
     names = ik_columns(rec.Q.shape[1])

@@ -320,14 +320,22 @@ def load_recording(path, robot=None, allow_extra: bool = False,
     return rec
 
 
-def _load(path, robot, allow_extra: bool, digest: str | None) -> tuple[Recording, list[str]]:
-    """The recording at `path`, format checked (else RecordingError), and its implausibilities."""
-    path = Path(path)
-    data = read_input(path, "recording", RecordingError)
+def read_recording_bytes(path, digest: str | None = None) -> tuple[bytes, str]:
+    """(contents, SHA-256) of the recording file at `path`, read once as untrusted input; with
+    `digest` (`Cell.file_digest`), a file whose contents changed since the run was prepared
+    raises RecordingError."""
+    data = read_input(Path(path), "recording", RecordingError)
     found = hashlib.sha256(data).hexdigest()
     if digest is not None and found != digest:
         raise RecordingError(f"recording {path}: changed since the run was prepared (its cells "
                              "are keyed by the contents it had then); run the command again")
+    return data, found
+
+
+def _load(path, robot, allow_extra: bool, digest: str | None) -> tuple[Recording, list[str]]:
+    """The recording at `path`, format checked (else RecordingError), and its implausibilities."""
+    path = Path(path)
+    data, found = read_recording_bytes(path, digest)
     robot = robot or checking_robot()
     rec = _parsed(str(path.resolve()), found, robot, data, path)
     return rec, plausibility(rec, robot, allow_extra)
