@@ -159,6 +159,13 @@ class Protocol:
     # this protocol alone reads them from the cache.
     cells_of: str | None = None
 
+    def for_table(self, table: pd.DataFrame) -> "Protocol":
+        """The protocol as its outputs present the results `table` (title, description, claims,
+        figure): itself. A protocol whose data can be a user's recording (chapter 7's
+        `protocols.armar.tables.TableProtocol`) names that recording's arm and trials instead
+        of the thesis's."""
+        return self
+
     def own_learners(self, scale: str) -> list[str]:
         """Every learner spec the protocol runs at `scale`, its variants' included."""
         out = list(self.learners)

@@ -363,20 +363,22 @@ def shares(protocols: list[Protocol], scale: str, overrides: dict | None) -> lis
             for p in protocols]
 
 
+ROBOT_PARAM = "robot"   # a cell parameter naming a robot: a catalogue name or an MJCF file
+
+
 def _with_file_digests(cells: list[Cell], params: tuple[str, ...]) -> list[Cell]:
     """`cells`, each with the SHA-256 of the contents of the files its parameters `params` name
-    (`Cell.files`, which the cache key includes), every file read once; a missing, unreadable or
-    empty one raises UsageError."""
-    if not params:
-        return cells
+    and of an MJCF file its ROBOT_PARAM names (`Cell.files`, which the cache key includes), every
+    file read once; a missing, unreadable or empty one raises UsageError."""
     digests: dict[str, str] = {}
     out = []
     for cell in cells:
         p, files = cell.p, []
-        for name in params:
+        for name in (*params, ROBOT_PARAM):
             path = p.get(name)
-            if path is None or path == "":
-                continue
+            if path is None or path == "" or (name == ROBOT_PARAM and name not in params and not (
+                    isinstance(path, str) and path.lower().endswith(".xml"))):
+                continue    # a robot by its name: the catalogue's file is part of the code
             if str(path) not in digests:
                 digests[str(path)] = io.file_digest(path, name)
             files.append((name, digests[str(path)]))
@@ -588,6 +590,7 @@ def _write_outputs(plan: Plan, done, artifacts, table, failed, skipped, cached, 
     protocol, scale, cells, learners = plan.protocol, plan.scale, plan.cells, plan.learners
     with io.atomic_path(out / "results.csv") as tmp:
         table.to_csv(tmp, index=False)
+    protocol = protocol.for_table(table)
     claims = outputs.evaluate_claims(protocol, table)
     io.write_json(out / "claims.json", {"protocol": protocol.id, "scale": scale, "claims": claims})
 

@@ -18,20 +18,23 @@ from suite.app import cli
 RATE_HZ = 20.0
 
 
-def _postures(rng, lim, n):
-    """n random postures in the inner half of the joint box (a sweep of the workspace)."""
+def _postures(rng, lim, n, half_deg=None):
+    """n random postures in the inner half of the joint box (a sweep of the workspace), or
+    within +-half_deg of its centre where that is narrower."""
     lo, hi = lim[:, 0], lim[:, 1]
     centre, half = (lo + hi) / 2, (hi - lo) / 4
+    if half_deg is not None:
+        half = np.minimum(half, np.radians(half_deg))
     return rng.uniform(centre - half, centre + half, (n, len(lo)))
 
 
-def own_arm(name, offsets_deg, noise_m, n=700, labels=(1, 2, 3), seed=0, with_fk=True):
+def own_arm(name, offsets_deg, noise_m, n=700, labels=(1, 2, 3), seed=0, half_deg=None):
     """A recording of robot `name` (or a Robot) whose encoders read the true angles minus `offsets_deg`:
     mocap the exact FK of the true angles, vision that plus Gaussian noise (std noise_m per
     coordinate), fk the nominal FK at the readings. Returns (Recording, injected noise norms)."""
     robot = robots.load(name) if isinstance(name, str) else name
     rng = np.random.default_rng(seed)
-    Q = np.vstack([_postures(rng, robot.joint_ranges, n) for _ in labels])
+    Q = np.vstack([_postures(rng, robot.joint_ranges, n, half_deg) for _ in labels])
     true = Q + np.radians(offsets_deg)
     mocap = robot.fk(true)
     noise = rng.normal(0.0, noise_m, mocap.shape)
@@ -189,3 +192,94 @@ def test_the_delta_rules_start_is_the_nominal_fk_over_the_whole_joint_box(name, 
     Q = np.random.default_rng(5).uniform(lim[:, 0], lim[:, 1], (300, robot.n_dof))
     assert np.abs(net.predict(Q) - model[1](Q)).max() < 1e-6
     assert np.abs(net.predict(rec.Q) - rec.fk).max() < 1e-6   # and at every recorded posture
+
+
+def test_a_seven_joint_arm_with_one_trial_beats_its_fk_and_says_what_it_cannot_evaluate(tmp_path):
+    # Franka Panda, one trial: PLS-1 (3^7 = 2,187 coefficients per output) from 2,500 samples
+    # against the nominal FK on the trial's held-out part; the claims comparing the thesis's
+    # trials are "not evaluable: one trial"; the outputs name the arm and the file, not ARMAR
+    rec, _ = own_arm("panda", PANDA_OFFSETS, 0.003, n=2900, labels=(1,), seed=5, half_deg=45)
+    path = _write(rec, tmp_path / "panda_day1.csv")
+    out = tmp_path / "out"
+    assert _run("table-7.2", out, "--data", str(path), "--robot", "panda",
+                "--set", "n_learn=2500") == 0
+    t = _rows(out, "table-7.2")
+    assert set(t["status"]) == {"ok"} and set(t["split"]) == {"T1"}
+    fk = t[t["learner"].str.contains("fk")]["mean"].iloc[0]
+    pls = t[t["learner"].str.startswith("kbm-pls")]["mean"]
+    assert len(pls) == 2 and (pls < 0.2 * fk).all(), (pls.tolist(), fk)
+    claims = json.loads((out / "table-7.2" / "claims.json").read_text())["claims"]
+    verdicts = {c["id"]: c for c in claims if c["reading"] == "primary"}
+    assert verdicts["not-worse-than-fk"]["reproduced"] is True
+    for cid in ("t1-even-4-5cm", "t2-weak-on-t1", "t2-good-on-t3", "t3-least-representative"):
+        assert verdicts[cid]["reproduced"] is None
+        assert verdicts[cid]["detail"].startswith("not evaluable: one trial (1)"), verdicts[cid]
+    summary = (out / "table-7.2" / "summary.md").read_text()
+    manifest = json.loads((out / "table-7.2" / "manifest.json").read_text())
+    assert summary.startswith("# table-7.2: panda (recording panda_day1.csv): PLS-1")
+    assert manifest["title"].startswith("panda (recording panda_day1.csv)")
+    for word in ("ARMAR", "63,944", "calibration target"):
+        assert word not in summary.replace("protocols.armar.", ""), word
+
+
+def test_the_delta_rule_from_a_named_mjcf_beats_it_and_the_files_contents_key_the_cells(
+        tmp_path, monkeypatch, capsys):
+    # Table 7.4 on a UR5e recording without fk columns, its nominal model an MJCF file given
+    # with --robot; integer trials 1, 2 (not the thesis's three)
+    monkeypatch.setenv("BODYSCHEMA_CACHE", str(tmp_path / "cache"))
+    rec, _ = own_arm("ur5e", (6.0, -5.0, 4.0, 0.0, 0.0, 0.0), 0.003, n=1300, labels=(1, 2),
+                     seed=4, half_deg=45)
+    path = _write(rec, tmp_path / "ur5e.csv", with_fk=False)
+    mjcf = tmp_path / "my_ur5e.xml"
+    mjcf.write_text(Path(robots.available()["ur5e"].path).read_text())
+    out = tmp_path / "out"
+    args = ("--data", str(path), "--robot", str(mjcf), "--set", "n_learn=1000")
+    assert _run("table-7.4", out, *args) == 0
+    t = _rows(out, "table-7.4")
+    assert set(t["status"]) == {"ok"} and set(t["robot"]) == {str(mjcf)}
+    delta = t[t["learner"].str.startswith("kbm-delta")]
+    fk = t[t["learner"].str.contains("fk")]
+    assert len(delta) == 4 and len(fk) == 2
+    for k in (1, 2):
+        base = fk[fk["split"] == f"T{k}"]["mean"].iloc[0]
+        own = delta[(delta["train_trial"] == k) & (delta["split"] == f"T{k}")]["mean"].iloc[0]
+        assert own < 0.2 * base, (k, own, base)
+    summary = (out / "table-7.4" / "summary.md").read_text()
+    assert "trained on T_L^1 | trained on T_L^2 | FK |" in summary
+    assert "| T1 | mean | – " not in summary              # integer labels read as such
+    manifest = lambda: json.loads((out / "table-7.4" / "manifest.json").read_text())  # noqa
+    assert _run("table-7.4", out, *args) == 0 and manifest()["cached_cells"] == 6
+    # the same file name, another arm: the FK and every cell are new
+    text = mjcf.read_text()
+    assert text.count('pos="0 0 0.1625"') == 1
+    mjcf.write_text(text.replace('pos="0 0 0.1625"', 'pos="0 0 0.2"'))
+    assert _run("table-7.4", out, *args) == 0 and manifest()["cached_cells"] == 0
+    assert abs(_rows(out, "table-7.4").query("learner.str.contains('fk')")["mean"].iloc[0] -
+               fk["mean"].iloc[0]) > 1.0
+    # one robot at a time
+    assert _run("table-7.4", out, *args, "--set", "robot=panda") == 2
+    assert "name two robots" in capsys.readouterr().err
+
+
+def test_fig_7_5_on_a_six_joint_recording_with_text_labels(tmp_path, capsys):
+    rec, _ = own_arm("ur5e", UR5E_OFFSETS, 0.003, n=400, labels=("monday", "tuesday"), seed=6)
+    path = _write(rec, tmp_path / "ur5e.csv", with_fk=False)
+    df = pd.read_csv(path)
+    for j, off in enumerate(UR5E_OFFSETS):    # the IK finds the true angles
+        df[f"qik{j + 1}"] = df[f"q{j + 1}"] + np.radians(off)
+    df.to_csv(path, index=False, float_format="%.17g")
+    out = tmp_path / "out"
+    assert _run("fig-7.5", out, "--data", str(path), "--robot", "ur5e") == 0
+    t = _rows(out, "fig-7.5")
+    assert set(t["trial"]) == {"tuesday"}          # no trial 2: the second trial
+    assert sorted(t["split"]) == [f"joint_{j}" for j in range(1, 7)]
+    row = t.iloc[0]
+    assert np.allclose([row[f"shift_deg_{j}"] for j in range(1, 7)], UR5E_OFFSETS, atol=1e-9)
+    assert _run("fig-7.5", out, "--data", str(path), "--robot", "ur5e", "--set",
+                "trial=monday") == 0
+    assert set(_rows(out, "fig-7.5")["trial"]) == {"monday"}
+    assert _run("fig-7.5", out, "--data", str(path), "--robot", "ur5e", "--set",
+                "trial=friday") == 2
+    assert "trials monday, tuesday" in capsys.readouterr().err
+    # checked against the 7-joint default: the joint count is wrong
+    assert _run("fig-7.5", out, "--data", str(path)) == 2

@@ -24,8 +24,8 @@ from suite.metrics import euclidean_errors
 from suite.protocol import UsageError
 
 from .adapters import CHANNELS, Pretrained, cached_fk_net
-from .recording import (N_DOF, N_LEARN, Recording, RecordingError, _problems,
-                        _read_columns, allow_extra_columns, load_recording, n_learn_of,
+from .recording import (N_DOF, N_LEARN, Recording, RecordingError, problems_error,
+                        read_columns, allow_extra_columns, load_recording, n_learn_of,
                         read_recording_bytes, robot_of)
 from .sensors import SURROGATE, inbuilt_fk, real_arm
 from .simulation import recording_of, simulated
@@ -295,24 +295,25 @@ def ik_columns(n_dof: int = N_DOF) -> list[str]:
     return [f"{IK_PREFIX}{j}" for j in range(1, n_dof + 1)]
 
 
-def joint_recording(path, allow_extra: bool = False,
-                    digest: str | None = None) -> tuple[Recording, np.ndarray]:
+def joint_recording(path, allow_extra: bool = False, digest: str | None = None,
+                    robot=None) -> tuple[Recording, np.ndarray]:
     """Fig. 7.5's inputs from a recording file: the recording (`recording.load_recording`: format
     and units) and its columns qik1 ... qikN (`ik_columns`), the joint angles (rad, chain order
     as q1 ... qN) that the motion-capture software's IK reconstructed from the markers of the
     arm's links, one row per sample (optional columns of the format, which the tables ignore). A
     file without them or with non-finite values in them raises RecordingError naming them;
     `allow_extra` lets columns beyond the format through; `digest`: the SHA-256 the contents
-    must have (`Cell.file_digest`)."""
+    must have (`Cell.file_digest`); `robot`: the nominal model the units are checked against
+    (`recording.nominal_robot`, default the ARMAR-IIIb)."""
     path = Path(path)
     raw, found = read_recording_bytes(path, digest)
     # the same contents (by digest), so the recording is the one of `raw`
-    rec = load_recording(path, allow_extra=allow_extra, digest=found)
+    rec = load_recording(path, robot=robot, allow_extra=allow_extra, digest=found)
     names = ik_columns(rec.Q.shape[1])
-    cols = _read_columns(path, raw)
+    cols = read_columns(path, raw)
     missing = [c for c in names if c not in cols]
     if missing:
-        raise _problems(path, [
+        raise problems_error(path, [
             f"missing columns: {', '.join(missing)}; Fig. 7.5 compares the encoders with the "
             "joint angles IK reconstructs from the motion capture's link markers: add them as "
             f"columns {names[0]} ... {names[-1]} (rad, one per joint in the order of q1 ...), or "
@@ -320,14 +321,15 @@ def joint_recording(path, allow_extra: bool = False,
     Q_ik = np.column_stack([np.asarray(cols[c], dtype=float) for c in names])
     bad = np.flatnonzero(~np.isfinite(Q_ik).all(axis=1))
     if len(bad):
-        raise _problems(path, [f"{len(bad)} rows with NaN or inf values in "
+        raise problems_error(path, [f"{len(bad)} rows with NaN or inf values in "
                                f"{names[0]} ... {names[-1]} (data rows "
                                f"{', '.join(str(i + 1) for i in bad[:10])}"
                                f"{' ...' if len(bad) > 10 else ''})"])
     return rec, Q_ik
 
 
-@reads("trial", "start_s", "length_s", "every", "ik_iter", "allow_extra_columns", *SURROGATE)
+@reads("trial", "start_s", "length_s", "every", "ik_iter", "allow_extra_columns", "robot",
+       *SURROGATE)
 @reads_files(DATA_PATH)
 def joint_validation(cell) -> Data:
     """Fig. 7.5: the encoders' readings against joint angles that IK reconstructs from the
@@ -342,19 +344,18 @@ def joint_validation(cell) -> Data:
     the torso frame; IK (damped least squares on all markers of the nominal model, warm-started
     from the previous frame) finds the angles."""
     p = cell.p
-    trial, window = int(p.get("trial", 2)), (float(p.get("start_s", 0.0)),
-                                             float(p.get("length_s", 120.0)), int(p.get("every", 6)))
+    trial, window = p.get("trial", 2), (float(p.get("start_s", 0.0)),
+                                        float(p.get("length_s", 120.0)), int(p.get("every", 6)))
     if p.get(DATA_PATH):
         rec, Q_ik_all = joint_recording(p[DATA_PATH], allow_extra_columns(p),
-                                        cell.file_digest(DATA_PATH))
-        if trial not in rec.trials:
-            raise UsageError(f"trial {trial} is not in the recording (trials {rec.trials}); "
-                             "choose one with --set trial=K")
+                                        cell.file_digest(DATA_PATH), robot_of(p))
+        trial = recording_trial(rec, trial)
         sel = excerpt_index(rec, trial, *window)
         if len(sel) == 0:
             raise UsageError(f"trial {trial} of the recording has no samples from "
                              f"{window[0]:g} s for {window[1]:g} s (start_s, length_s)")
         return _joint_data(rec.time[sel], rec.Q[sel], Q_ik_all[sel], rec.source)
+    trial = int(trial)
     prm = {**SURROGATE, **{k: p[k] for k in SURROGATE if k in p}}
     rec = simulated(cell.seed, **{k: p[k] for k in SURROGATE if k in p})
     sel = excerpt_index(rec, trial, *window)
@@ -377,6 +378,19 @@ def joint_validation(cell) -> Data:
     data = _joint_data(rec.time[sel], Q, Q_ik, "simulated")
     data.artifacts["joints"]["offsets_deg"] = np.asarray(prm["offsets_deg"], float)
     return data
+
+
+def recording_trial(rec: Recording, trial, given: bool = True):
+    """The trial of a recording Fig. 7.5 shows: `trial` (`--set trial=LABEL`), else UsageError
+    naming the trials; when the trial is not `given` (the thesis's 2 by default), a recording
+    without it shows its second, or only, trial (as `excerpt`)."""
+    labels = [str(k) for k in rec.trials]
+    if not given and str(trial) not in labels:
+        return rec.trials[min(1, len(labels) - 1)]
+    try:
+        return rec.label(trial)
+    except UsageError as exc:
+        raise UsageError(f"{exc}; choose one with --set trial=LABEL") from None
 
 
 def _joint_data(time, Q, Q_ik, source: str) -> Data:

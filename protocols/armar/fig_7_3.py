@@ -4,13 +4,14 @@ from suite import claims
 from suite.protocol import Claim, Scale
 
 from .figures import trials_overview
-from .tables import TableProtocol
+from .tables import TableProtocol, joint_labels
 from .thesis import VISION
 
 
 def figure(table, protocol, artifacts):
-    return trials_overview(artifacts["trials"], title="Fig. 7.3: the trials recorded on the "
-                           "(simulated) ARMAR-IIIb")
+    trials = artifacts["trials"]
+    return trials_overview(trials, title="Fig. 7.3: the trials recorded on the (simulated) "
+                           "ARMAR-IIIb", joints=joint_labels(table, trials["Q"].shape[1]))
 
 
 PROTOCOL = TableProtocol(
@@ -22,6 +23,8 @@ PROTOCOL = TableProtocol(
                  "torso frame with each trial's bounding box. Columns span_pct_T<k>: the trial's "
                  "angle span in % of the joint range (mean over joints); box_iou_pct_<ab>: "
                  "overlap of two trials' hand boxes (intersection over union, %)."),
+    own_title='{arm}: joint angles and hand trajectories of the trials',
+    own_description=("The recording's {k} trial(s) ({trials}): (a) the joint angles, trials one after another; (b) the hand (motion capture) with each trial's bounding box. Columns span_pct_T<k>: the trial's angle span in % of the nominal model's joint ranges (mean over joints); box_iou_pct_<ab>: overlap of two trials' hand boxes (intersection over union, %)."),
     data="protocols.armar.data:trials",
     learners=(VISION,),
     fixed={"robot": "armar3_left_arm", "splits": ("T1", "T2", "T3"), "describe": True},

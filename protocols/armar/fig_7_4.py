@@ -22,6 +22,8 @@ PROTOCOL = TableProtocol(
     description=("40 s of trial 2 (from 60 s on): x, y and z of the hand in the torso frame "
                  "from stereo vision, motion capture and the inbuilt FK; rows: each channel's "
                  "errors against motion capture over all data (as Table 7.1)."),
+    own_title='{arm}: vision, motion capture and nominal FK over time (excerpt)',
+    own_description=("40 s of one trial (its second, or only, one unless --set excerpt names another): x, y and z of the hand from the vision channel, motion capture and the nominal FK; rows: each channel's errors against motion capture over all data (as Table 7.1)."),
     data="protocols.armar.data:trials",
     learners=(VISION, FK),
     fixed={"robot": "armar3_left_arm", "splits": ("all", "x", "y", "z"), "describe": True,

@@ -1,20 +1,24 @@
 """Fig. 7.5: the left arm's encoders against joint angles reconstructed by IK from the
 motion-capture markers (thesis l. 2971-2978), on the surrogate or on a recording with the IK's
 angles as columns qik1 ... qikN (`--data PATH`, `data.joint_recording`)."""
+import dataclasses
+
 from suite import claims
 from suite.protocol import Claim, Protocol, Scale
 
-from .data import joint_recording
+from .data import joint_recording, recording_trial
 from .figures import joint_validation
-from .recording import allow_extra_columns
-from .tables import TableProtocol
+from .recording import ROBOT, allow_extra_columns, nominal_robot
+from .tables import TableProtocol, joint_labels
 
 OBSERVED_IK = "protocols.armar.adapters:Observed:channel=ik"  # the IK angles are its test inputs
 
 
 def figure(table, protocol, artifacts):
-    return joint_validation(artifacts["joints"], title="Fig. 7.5: encoders (solid) and IK from "
-                            "motion capture (dotted), trial 2, 120 s")
+    joints = artifacts["joints"]
+    return joint_validation(joints, title="Fig. 7.5: encoders (solid) and IK from motion "
+                            "capture (dotted), trial 2, 120 s",
+                            names=joint_labels(table, joints["recorded"].shape[1]))
 
 
 class JointProtocol(TableProtocol):
@@ -25,9 +29,14 @@ class JointProtocol(TableProtocol):
 
     def cells(self, scale: str = "full", seed: int = 0, learners=None, overrides=None):
         out = Protocol.cells(self, scale, seed, learners, overrides)
-        for path, allow in sorted({(c.p["data_path"], allow_extra_columns(c.p))
-                                   for c in out if c.p.get("data_path")}):
-            joint_recording(path, allow)
+        given = "trial" in (overrides or {})
+        for path, allow, robot in sorted({(c.p["data_path"], allow_extra_columns(c.p),
+                                           c.p.get(ROBOT)) for c in out if c.p.get("data_path")},
+                                         key=str):
+            rec, _ = joint_recording(path, allow, robot=nominal_robot(robot))
+            out = [dataclasses.replace(c, params=tuple(sorted(
+                       {**c.p, "trial": recording_trial(rec, c.p["trial"], given)}.items())))
+                   if c.p.get("data_path") == path else c for c in out]
         return out
 
 
@@ -44,6 +53,8 @@ PROTOCOL = JointProtocol(
                  "|IK - recorded| of the under arm and wrist joints over that of the shoulder and "
                  "upper-arm joints. On a recording (--data): its columns qik1 ... qikN (rad) are the "
                  "IK's angles, compared with q1 ... qN over the same window."),
+    own_title='{arm}: recorded joint angles against IK from motion capture',
+    own_description=("The recording's joint angles q1 ... qN against the angles its motion-capture IK reconstructed (columns qik1 ... qikN), over the window of one trial; rows joint_<j>: |IK - recorded| in degrees; columns shift_deg_<j>: the signed median shift."),
     data="protocols.armar.data:joint_validation",
     learners=(OBSERVED_IK,),
     fixed={"robot": "armar3_left_arm", "splits": tuple(f"joint_{j}" for j in range(1, 8)),

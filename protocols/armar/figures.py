@@ -22,7 +22,9 @@ JOINTS = ("shoulder 1", "shoulder 2", "upper arm", "elbow", "under arm", "wrist 
 def sensor_bars(table, *, title=""):
     """Table 7.1 as bars: mean, median and max error of vision (Euclidean, x, y, z) and of the
     inbuilt FK against the ground truth."""
+    from .tables import recorded
     ok = ok_rows(table)
+    own = recorded(table) is not None       # a recording: no thesis numbers beside it
     items = [(VISION, "all", "vision", "vision"), (VISION, "x", "vision x", "x"),
              (VISION, "y", "vision y", "y"), (VISION, "z", "vision z", "z"),
              (FK, "all", "inbuilt FK", "fk")]
@@ -35,8 +37,9 @@ def sensor_bars(table, *, title=""):
             ref = [THESIS["7.1"][k][stat] for *_, k in part]
             ax.bar(x + (si - 1) * 0.27, got, 0.25, label=f"{stat} (measured)",
                    color=f"C{si}")
-            ax.plot(x + (si - 1) * 0.27, ref, "k_", ms=14, mew=2,
-                    label="thesis" if si == 0 else None)
+            if not own:
+                ax.plot(x + (si - 1) * 0.27, ref, "k_", ms=14, mew=2,
+                        label="thesis" if si == 0 else None)
         ax.set_xticks(x, [lab for _, _, lab, _ in part])
         ax.set_ylabel("error against motion capture (mm)")
         ax.grid(True, axis="y", alpha=0.3)
@@ -56,8 +59,10 @@ def matrix_bars(table, learners, *, labels=None, thesis=None, fk=None, stat="mea
     ok = ok_rows(table)
     labels = labels or {}
     thesis = thesis or {}
-    from .tables import trial_labels
+    from .tables import label_text, recorded, trial_labels
     ks = trial_labels(ok)
+    if recorded(table) is not None:         # a recording: no thesis numbers beside it
+        thesis = {}
     splits = [s for s in (f"T{k}" for k in ks) if s in set(ok["split"])]
     fig, axes = plt.subplots(1, len(splits), figsize=(4.2 * len(splits) + 1.5, 4.2),
                              sharey=True, squeeze=False)
@@ -66,7 +71,7 @@ def matrix_bars(table, learners, *, labels=None, thesis=None, fk=None, stat="mea
     for ax, split in zip(axes[0], splits):
         for li, learner in enumerate(learners):
             rows = ok[(ok["learner"] == learner) & (ok["split"] == split)]
-            cells = [rows[rows["train_trial"].astype(str) == str(k)] for k in ks]
+            cells = [rows[label_text(rows["train_trial"]) == str(k)] for k in ks]
             got = [float(c[stat].mean()) if len(c) else np.nan for c in cells]
             x = np.arange(len(ks)) + (li - (len(learners) - 1) / 2) * width
             ax.bar(x, got, width * 0.95, color=f"C{li}",
@@ -118,16 +123,16 @@ def _box_edges(lo, hi):
     return [[c[a], c[b]] for a, b in pairs]
 
 
-def trials_overview(trials: dict, *, title=""):
+def trials_overview(trials: dict, *, title="", joints=None):
     """Fig. 7.3: (a) the joint angles of all trials one after another; (b) the hand's
     trajectories in the torso frame with each trial's bounding box."""
     trial, Q, P = np.asarray(trials["trial"]), np.degrees(trials["Q"]), trials["mocap"] * 1000.0
     fig = plt.figure(figsize=(14, 5.2))
     ax = fig.add_subplot(1, 2, 1)
     x = np.asarray(trials["index"])
+    joints = list(joints or (JOINTS if Q.shape[1] == len(JOINTS) else ()))
     for j in range(Q.shape[1]):
-        ax.plot(x, Q[:, j], lw=0.5, label=JOINTS[j] if j < len(JOINTS) and Q.shape[1] == len(
-            JOINTS) else f"q{j + 1}")
+        ax.plot(x, Q[:, j], lw=0.5, label=joints[j] if j < len(joints) else f"q{j + 1}")
     for k in np.unique(trial)[1:]:
         ax.axvline(x[np.argmax(trial == k)], color="k", lw=1)
     labels = [str(k) for k in dict.fromkeys(trial.tolist())]   # in recorded order
@@ -171,22 +176,26 @@ def channels_excerpt(excerpt: dict, *, title=""):
     return fig
 
 
-def joint_validation(joints: dict, *, title=""):
+def joint_validation(joints: dict, *, title="", names=None):
     """Fig. 7.5: the encoders' readings (solid) against the angles IK reconstructs from the
-    motion-capture markers (dotted, '-IK'), one panel per joint; the elbow's constant shift
-    shows as a gap."""
+    motion-capture markers (dotted, '-IK'), one panel per joint (`names`, default the
+    ARMAR-IIIb's for seven, q1 ... qn otherwise); the elbow's constant shift shows as a gap."""
     t = joints["time"] - joints["time"][0]
     rec, ik = np.degrees(joints["recorded"]), np.degrees(joints["ik"])
-    fig, axes = plt.subplots(4, 2, figsize=(12, 9), sharex=True)
-    for j, ax in enumerate(axes.ravel()[:rec.shape[1]]):
-        ax.plot(t, rec[:, j], "-", color=f"C{j}", lw=1.2, label=JOINTS[j])
-        ax.plot(t, ik[:, j], ":", color=f"C{j}", lw=1.6, label=f"{JOINTS[j]}-IK")
+    n = rec.shape[1]
+    names = list(names or (JOINTS if n == len(JOINTS) else [f"q{j + 1}" for j in range(n)]))
+    rows = max(1, (n + 1) // 2)
+    fig, axes = plt.subplots(rows, 2, figsize=(12, 2.25 * rows), sharex=True, squeeze=False)
+    for j, ax in enumerate(axes.ravel()[:n]):
+        ax.plot(t, rec[:, j], "-", color=f"C{j % 10}", lw=1.2, label=names[j])
+        ax.plot(t, ik[:, j], ":", color=f"C{j % 10}", lw=1.6, label=f"{names[j]}-IK")
         shift = float(np.median(ik[:, j] - rec[:, j]))
-        ax.set_title(f"{JOINTS[j]}: median IK - recorded = {shift:+.1f}°", fontsize=8)
+        ax.set_title(f"{names[j]}: median IK - recorded = {shift:+.1f}°", fontsize=8)
         ax.set_ylabel("deg")
         ax.legend(fontsize=7, loc="upper right")
         ax.grid(True, alpha=0.3)
-    axes.ravel()[-1].axis("off")
+    for ax in axes.ravel()[n:]:
+        ax.axis("off")
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
     if title:

@@ -160,7 +160,7 @@ def write_recording(rec: Recording, path) -> Path:
     return path
 
 
-def _problems(path, problems: list[str], tail: str = "") -> RecordingError:
+def problems_error(path, problems: list[str], tail: str = "") -> RecordingError:
     """One error listing every problem of the file at `path`."""
     if len(problems) == 1:
         text = f"recording {path}: {problems[0]}"
@@ -176,21 +176,21 @@ ZIP_MAGIC, NPY_MAGIC, PICKLE_MAGIC = (b"PK\x03\x04", b"PK\x05\x06"), b"\x93NUMPY
 def _read_npz(path: Path, data: bytes) -> dict[str, np.ndarray]:
     # never with pickle: an object array in a user's file is refused, not unpickled
     if data.startswith(NPY_MAGIC):
-        raise _problems(path, ["a single NumPy array (.npy), not an .npz archive of named "
+        raise problems_error(path, ["a single NumPy array (.npy), not an .npz archive of named "
                                "columns; write it with numpy.savez(path, trial=..., time=..., "
                                "...)"])
     if not data.startswith(ZIP_MAGIC):
         what = ("it is a Python pickle, which is never loaded" if data.startswith(PICKLE_MAGIC) else
                 f"it starts with {data[:8]!r}")
-        raise _problems(path, [f"not a NumPy .npz archive ({what}); write it with numpy.savez "
+        raise problems_error(path, [f"not a NumPy .npz archive ({what}); write it with numpy.savez "
                                "(or as CSV)"])
     try:
         npz = np.load(io.BytesIO(data), allow_pickle=False)
     except Exception as exc:  # noqa: BLE001 - zipfile, zlib, EOF: a damaged archive
-        raise _problems(path, [f"not a NumPy .npz archive ({type(exc).__name__}: {exc}); "
+        raise problems_error(path, [f"not a NumPy .npz archive ({type(exc).__name__}: {exc}); "
                                "write it with numpy.savez (or as CSV)"]) from None
     if not isinstance(npz, np.lib.npyio.NpzFile):
-        raise _problems(path, ["not a NumPy .npz archive of named columns"])
+        raise problems_error(path, ["not a NumPy .npz archive of named columns"])
     cols, problems = {}, []
     with npz:
         for name in npz.files:
@@ -218,7 +218,7 @@ def _read_npz(path: Path, data: bytes) -> dict[str, np.ndarray]:
         problems.append("the arrays differ in length: " +
                         ", ".join(f"{k} {v}" for k, v in sizes.items()))
     if problems:
-        raise _problems(path, problems)
+        raise problems_error(path, problems)
     return cols
 
 
@@ -228,13 +228,13 @@ def _read_csv(path: Path, data: bytes) -> dict[str, np.ndarray]:
     try:
         df = pd.read_csv(io.BytesIO(data))
     except UnicodeDecodeError:
-        raise _problems(path, ["not a text CSV file (it is not UTF-8 text); a NumPy archive "
+        raise problems_error(path, ["not a text CSV file (it is not UTF-8 text); a NumPy archive "
                                "must be named .npz"]) from None
     except pd.errors.EmptyDataError:
-        raise _problems(path, ["no header row (the first line names the columns)"]) from None
+        raise problems_error(path, ["no header row (the first line names the columns)"]) from None
     except Exception as exc:  # pandas' own message says where the text is wrong
         text = str(exc).strip().removeprefix("Error tokenizing data. C error: ")
-        raise _problems(path, [f"cannot read it as CSV: {text}"]) from None
+        raise problems_error(path, [f"cannot read it as CSV: {text}"]) from None
     df.columns = [str(c).strip() for c in df.columns]
     cols, problems = {}, []
     for name in df.columns:
@@ -250,11 +250,11 @@ def _read_csv(path: Path, data: bytes) -> dict[str, np.ndarray]:
                             f"row{'s' if len(bad) > 1 else ''})")
         cols[name] = values.to_numpy(dtype=float)
     if problems:
-        raise _problems(path, problems)
+        raise problems_error(path, problems)
     return cols
 
 
-def _read_columns(path: Path, data: bytes) -> dict[str, np.ndarray]:
+def read_columns(path: Path, data: bytes) -> dict[str, np.ndarray]:
     """The columns of an NPZ (by its name or its first bytes, whatever a link is named) or CSV."""
     if path.suffix.lower() == ".npz" or data.startswith((*ZIP_MAGIC, NPY_MAGIC)):
         return _read_npz(path, data)
@@ -314,9 +314,9 @@ def load_recording(path, robot=None, allow_extra: bool = False,
     (`plausibility`); columns beyond the format are refused unless `allow_extra`. The file is
     read once; `digest`, when given, is the SHA-256 its contents must have (the run's cells are
     keyed by it: a file changed since then is refused)."""
-    rec, problems = _load(path, robot, allow_extra, digest)
+    rec, problems = load_with_problems(path, robot, allow_extra, digest)
     if problems:
-        raise _problems(path, problems)
+        raise problems_error(path, problems)
     return rec
 
 
@@ -332,8 +332,11 @@ def read_recording_bytes(path, digest: str | None = None) -> tuple[bytes, str]:
     return data, found
 
 
-def _load(path, robot, allow_extra: bool, digest: str | None) -> tuple[Recording, list[str]]:
-    """The recording at `path`, format checked (else RecordingError), and its implausibilities."""
+def load_with_problems(path, robot=None, allow_extra: bool = False,
+                       digest: str | None = None) -> tuple[Recording, list[str]]:
+    """The recording at `path`, format checked (else RecordingError), and the list of its
+    implausibilities on `robot` (`plausibility`; default `checking_robot()`), which
+    `load_recording` raises and `bodyschema data check` prints beside what it could read."""
     path = Path(path)
     data, found = read_recording_bytes(path, digest)
     robot = robot or checking_robot()
@@ -358,7 +361,7 @@ def _parsed(path: str, digest: str, robot, data: bytes, shown: Path) -> Recordin
 
 
 def _parse(path: Path, data: bytes, n_dof: int, fk_of) -> Recording:
-    cols = _read_columns(path, data)
+    cols = read_columns(path, data)
     need, fk_cols = _columns(n_dof)
     problems = []
     missing = [c for c in need if c not in cols]
@@ -376,7 +379,7 @@ def _parse(path: Path, data: bytes, n_dof: int, fk_of) -> Recording:
         problems.append(f"missing columns: {', '.join(c for c in fk_cols if c not in cols)} "
                         "(fk_x, fk_y, fk_z come together or not at all)")
     if problems:
-        raise _problems(path, problems, f"Expected columns: {', '.join(need)} and optionally "
+        raise problems_error(path, problems, f"Expected columns: {', '.join(need)} and optionally "
                                         f"{', '.join(fk_cols)}")
     numeric = need + (fk_cols if partial_fk else [])
     labels = np.asarray(cols["trial"])
@@ -404,7 +407,7 @@ def _parse(path: Path, data: bytes, n_dof: int, fk_of) -> Recording:
                 problems.append(f"unsorted time in trial {k}: time does not increase after its "
                                 f"row {first + 1} ({t[first]:g} s then {t[first + 1]:g} s)")
     if problems:
-        raise _problems(path, problems)
+        raise problems_error(path, problems)
     fk = table[:, -3:] if partial_fk else None
     Q = table[:, 2:2 + n_dof]
     if fk is None:
@@ -496,7 +499,7 @@ def plausibility(rec: Recording, robot, allow_extra: bool = False) -> list[str]:
 def check_recording(path, n_learn: int = N_LEARN, robot=None, allow_extra: bool = False,
                     digest: str | None = None) -> Recording:
     """`load_recording`, and every trial longer than n_learn; every problem in one error."""
-    rec, problems = _load(path, robot, allow_extra, digest)
+    rec, problems = load_with_problems(path, robot, allow_extra, digest)
     short = [f"trial {k}: {len(rec.of(k))} rows" for k in rec.trials
              if len(rec.of(k)) <= learn_count(n_learn, len(rec.of(k))) or
              (0 < n_learn < 1 and learn_count(n_learn, len(rec.of(k))) < 1)]
@@ -507,5 +510,5 @@ def check_recording(path, n_learn: int = N_LEARN, robot=None, allow_extra: bool 
         problems.append(f"each trial needs more than n_learn = {n_learn} rows (learning + "
                         f"evaluation): {', '.join(short)}")
     if problems:
-        raise _problems(path, problems)
+        raise problems_error(path, problems)
     return rec

@@ -23,6 +23,8 @@ PROTOCOL = TableProtocol(
                  "capture registered onto the vision by a global rigid fit); Euclidean errors "
                  "and each coordinate's absolute error, mm. On the surrogate these are the "
                  "calibration targets of its free parameters, reported beside the thesis's."),
+    own_title='{arm}: stereo vision and the nominal FK against motion capture',
+    own_description=("Every sample of the recording's {k} trial(s) ({trials}): the hand as the vision channel saw it and as the nominal (inbuilt) kinematic model predicts it, against the ground truth (motion capture); Euclidean errors and each coordinate's absolute error, mm (the thesis's Table 7.1 on this arm)."),
     data="protocols.armar.data:trials",
     learners=(VISION, FK),
     fixed={"robot": "armar3_left_arm", "splits": SPLITS},

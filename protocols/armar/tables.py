@@ -6,10 +6,12 @@
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from suite.protocol import Protocol, Scale
+from suite.protocol import ClaimResult, Protocol, Scale
 
 import robots
 from robots import armar3
@@ -19,17 +21,30 @@ from .recording import (N_LEARN, ROBOT, RecordingError, allow_extra_columns, che
 from .thesis import FK, LABELS, STATS5, THESIS, TRIAL_SPLITS, VISION
 
 
+@dataclass(frozen=True)
 class TableProtocol(Protocol):
     """A protocol of chapter 7: before any cell runs, a `data_path` (``--data``) is read and
     checked (format and units, `recording.check_recording`, against the nominal model the cell
     parameter `robot` names, `recording.nominal_robot`; `allow_extra_columns` lets columns
-    beyond the format through; a file without fk columns needs `--set robot=...` named), so a bad file stops the run with its problems listed and
-    nothing written. Cells of learners whose predictions can be missing (LWPR) are not recorded
-    as point scenes (their NaN rows have no place in the generic scene); the chapter's drawer
-    shows the trials."""
+    beyond the format through; a file without fk columns needs `--robot` / `--set robot=...`
+    named), so a bad file stops the run with its problems listed and nothing written. Cells of
+    learners whose predictions can be missing (LWPR) are not recorded as point scenes (their NaN
+    rows have no place in the generic scene); the chapter's drawer shows the trials.
+
+    On a recording (`for_table`), the outputs present it, not the thesis's surrogate: the title
+    and description `own_title` / `own_description` (templates of {arm}, {trials}, {k}: the
+    nominal model and the recording's file, its trial labels and their count), the figure under
+    that title, no thesis numbers beside the measured ones, claim notes about the surrogate
+    dropped, and a claim that finds no rows of the thesis's trials T1-T3 "not evaluable" saying
+    why (`one trial`, or the recording's own trial labels)."""
+
+    own_title: str = ""
+    own_description: str = ""
 
     def cells(self, scale: str = "full", seed: int = 0, learners=None, overrides=None):
         out = super().cells(scale, seed, learners, overrides)
+        if learners:
+            out = _with_references(out, super().cells(scale, seed, None, overrides))
         reads = {(c.p["data_path"], n_learn_of(c.p), allow_extra_columns(c.p),
                   c.p.get(ROBOT)) for c in out if c.p.get("data_path")}
         named = ROBOT in (overrides or {})
@@ -53,6 +68,105 @@ class TableProtocol(Protocol):
             out = by_trials(out, path, rec.trials)
         return [dataclasses.replace(c, record=False) if c.learner.startswith("lwpr") else c
                 for c in out]
+
+
+    def for_table(self, table) -> Protocol:
+        own = recorded(table)
+        if own is None:
+            return self
+        fmt = {"arm": own.arm, "trials": ", ".join(map(str, own.labels)), "k": len(own.labels)}
+        title = (self.own_title or self.title.replace("ARMAR-IIIb", "{arm}")).format(**fmt)
+        description = (self.own_description or "{arm}, trials {trials}.").format(**fmt)
+        claims = tuple(dataclasses.replace(
+            c, check=_on_recording(c.check, own.labels),
+            note="" if "surrogate" in c.note.lower() else c.note) for c in self.claims)
+        figure = None if self.figure is None else _titled(self.figure, f"{self.id}: {title}")
+        return dataclasses.replace(self, title=title, description=description, claims=claims,
+                                   figure=figure)
+
+
+@dataclass(frozen=True)
+class OwnRecording:
+    """What a results table says of the recording it was measured on: its files, the nominal
+    model (`robot` parameter) and the trial labels."""
+
+    sources: tuple[str, ...]
+    robot: str
+    labels: list
+
+    @property
+    def arm(self) -> str:
+        files = ", ".join(Path(s).name for s in self.sources)
+        return f"{Path(self.robot).stem if self.robot.endswith('.xml') else self.robot} " \
+               f"(recording {files})"
+
+
+def recorded(table) -> OwnRecording | None:
+    """The recording `table`'s rows were measured on, None for the thesis's surrogate."""
+    if "source" not in table:
+        return None
+    sources = sorted(set(str(s) for s in table["source"].dropna()) - {"simulated"})
+    if not sources:
+        return None
+    robot = ", ".join(sorted(set(str(r) for r in table["robot"].dropna()))) \
+        if "robot" in table else armar3.NAME
+    labels = trial_labels(table)
+    if "train_trial" not in table and "split" in table:   # channel tables: the trial splits
+        labels = [s[1:] for s in dict.fromkeys(table["split"].dropna()) if str(s).startswith("T")]
+    return OwnRecording(tuple(sources), robot, labels)
+
+
+def _on_recording(check, labels):
+    """`check`, which on a recording calls a claim that finds no rows of the thesis's trials
+    "not evaluable: one trial" (one trial) or names the trials it has."""
+    def checked(rows, protocol):
+        res = check(rows, protocol)
+        if res.holds is not None or "no rows" not in res.detail:
+            return res
+        if len(labels) <= 1:
+            why = f"one trial ({', '.join(map(str, labels))}): the claim compares trials"
+        else:
+            why = (f"the claim is about the thesis's trials T1, T2, T3 of the ARMAR-IIIb; the "
+                   f"recording's trials are {', '.join(map(str, labels))}")
+        return ClaimResult(res.measured, None, f"not evaluable: {why}")
+    return checked
+
+
+def _titled(figure, title):
+    """`figure`, its title replaced by `title`."""
+    def draw(table, protocol, artifacts):
+        fig = figure(table, protocol, artifacts)
+        fig.suptitle(title, fontsize=10)
+        return fig
+    return draw
+
+
+def joint_labels(table, n: int) -> list[str]:
+    """Names of the n joints of the arm `table` was measured on: the ARMAR-IIIb's (figures.JOINTS)
+    on the surrogate, the nominal model's joint names on a recording (q1 ... qn if unknown)."""
+    from .figures import JOINTS
+    own = recorded(table)
+    if own is None:
+        return list(JOINTS[:n]) if n <= len(JOINTS) else [f"q{j + 1}" for j in range(n)]
+    try:
+        names = list(robots.load(own.robot).joint_names)
+    except Exception:  # noqa: BLE001 - several robots or a file gone: neutral names
+        names = []
+    return names if len(names) == n else [f"q{j + 1}" for j in range(n)]
+
+
+def _with_references(mine, default) -> list:
+    """The cells of a table run with the user's learners (`--learner`): theirs trained on each
+    trial (once each, whichever of the table's learners they replace), and the table's reference
+    channels (the inbuilt FK, the vision: cells without a training trial) as they are."""
+    seen, out = set(), []
+    for c in [c for c in mine if "train_trial" in c.p] + \
+            [c for c in default if "train_trial" not in c.p]:
+        key = (c.learner, c.params, c.repetition)
+        if key not in seen:
+            seen.add(key)
+            out.append(c)
+    return [dataclasses.replace(c, index=i) for i, c in enumerate(out)]
 
 
 def relabel_splits(splits, labels) -> tuple:
@@ -136,7 +250,7 @@ def matrix_markdown(table, learner: str, thesis: dict | None = None, *, fk: str 
         return f"_no successful cells of {learner}_\n"
     fkrows = _ok(table, fk) if fk else None
     ks = trial_labels(table)
-    if ks != [1, 2, 3]:   # a recording's own trials: its K x K matrix, no thesis numbers
+    if recorded(table) is not None:   # a recording's own trials: its K x K matrix, no thesis
         thesis = thesis_fk = None
         splits = relabel_splits(splits, ks)
     head = "| test set | statistic | " + " | ".join(f"trained on T_L^{k}" for k in ks)
@@ -146,7 +260,7 @@ def matrix_markdown(table, learner: str, thesis: dict | None = None, *, fk: str 
              "|---|---|" + "---:|" * (len(ks) + bool(fk))]
 
     def value(split, k, stat):
-        r = rows[(rows["split"] == split) & (rows["train_trial"].astype(str) == str(k))]
+        r = rows[(rows["split"] == split) & (label_text(rows["train_trial"]) == str(k))]
         return float(r[stat].mean()) if len(r) and stat in r else None
 
     if misses:
@@ -174,6 +288,13 @@ def matrix_markdown(table, learner: str, thesis: dict | None = None, *, fk: str 
     return "\n".join(lines) + "\n"
 
 
+def label_text(column):
+    """A column of trial labels as text: whole numbers without a decimal point (a column that
+    also holds NaN, the reference rows', reads 1 as 1.0), text as it is."""
+    return column.map(lambda v: str(int(v)) if isinstance(v, (float, np.floating)) and
+                      np.isfinite(v) and float(v).is_integer() else str(v))
+
+
 def trial_labels(table) -> list:
     """The training trials of a table's cells: 1, 2, 3 on the surrogate, a recording's labels
     (in the order its cells ran) otherwise."""
@@ -191,8 +312,10 @@ def trial_labels(table) -> list:
 def sensor_markdown(table, protocol=None) -> str:
     """Table 7.1 measured beside the thesis: vision (Euclidean and per coordinate) and the
     inbuilt FK against the ground truth, mm."""
-    th = THESIS["7.1"]
-    lines = ["## Table 7.1: measured (thesis), mm", "",
+    own = recorded(table)
+    th = THESIS["7.1"] if own is None else {k: {s: None for s in STATS5}
+                                            for k in ("vision", "x", "y", "z", "fk")}
+    lines = ["## Table 7.1: measured" + (" (thesis)" if own is None else "") + ", mm", "",
              "| data source | " + " | ".join(STATS5) + " |", "|---|" + "---:|" * 5]
     for learner, split, label, key in ((VISION, "all", "Vision", "vision"),
                                        (VISION, "x", "x-coordinate", "x"),
@@ -205,17 +328,15 @@ def sensor_markdown(table, protocol=None) -> str:
             continue
         lines.append(f"| {label} | " + " | ".join(_cell(float(r[s].mean()), th[key][s])
                                                    for s in STATS5) + " |")
-    sources = set(table["source"].dropna()) if "source" in table else {"simulated"}
-    if sources <= {"simulated"}:
+    if own is None:
         lines += ["", "These are the surrogate's calibration targets (its free parameters, "
                   "`protocols.armar.sensors.SURROGATE`, were chosen to match them), not claims. "
                   "Axes are those of the model's torso frame (Simox: x to the robot's right, "
                   "y forward, z up)."]
     else:
-        robot = ", ".join(sorted(set(table["robot"].dropna()))) if "robot" in table else ""
-        lines += ["", f"Measured on the recording {', '.join(sorted(sources))} (nominal model "
-                  f"{robot}); the thesis's numbers (ARMAR-IIIb) in parentheses for reference. "
-                  "Axes are those of the recording's base frame."]
+        lines += ["", f"Measured on the recording {', '.join(own.sources)} (nominal model "
+                  f"{own.robot}, trials {', '.join(map(str, own.labels))}). Axes are those of "
+                  "the recording's base frame."]
     return "\n".join(lines) + "\n"
 
 

@@ -82,6 +82,14 @@ def cmd_run(args) -> int:
                     os.readlink(args.data)) if Path(args.data).is_symlink()
                 else "no such file or folder"))
         overrides["data_path"] = str(Path(args.data).resolve())
+    if args.robot is not None:
+        if "robot" in overrides and str(overrides["robot"]) != args.robot:
+            raise UsageError(f"--robot {args.robot} and --set robot={overrides['robot']} name "
+                             "two robots; give one")
+        overrides["robot"] = args.robot
+    if isinstance(overrides.get("robot"), str) and overrides["robot"].lower().endswith(".xml"):
+        # an MJCF file: by its absolute path (workers), its contents key the cells (runner)
+        overrides["robot"] = str(Path(overrides["robot"]).resolve())
     custom = bool(args.learner or overrides)
     out = Path(args.out) if args.out else default_out(args.scale, custom)
     common = dict(scale=args.scale, out_dir=out, jobs=args.jobs, seed=args.seed,
@@ -182,8 +190,7 @@ def cmd_data_check(args) -> int:
 
     if args.n_learn < 0:
         raise UsageError(f"--n-learn must be a count of samples >= 0, got {args.n_learn}")
-    robot = (recording.checking_robot() if args.robot in (None, recording.armar3.NAME)
-             else robots.load(args.robot))
+    robot = recording.nominal_robot(args.robot)
     try:
         rec = recording.check_recording(args.recording, args.n_learn, robot=robot,
                                         allow_extra=args.allow_extra_columns)
@@ -191,7 +198,7 @@ def cmd_data_check(args) -> int:
     except recording.RecordingError as exc:
         problems = str(exc)
         try:  # what the loader could read despite the problems (none if the format is wrong)
-            rec, _ = recording._load(args.recording, robot, True, None)
+            rec, _ = recording.load_with_problems(args.recording, robot, True, None)
         except recording.RecordingError:
             rec = None
     print(f"recording {args.recording} checked with robot {robot.name} ({robot.n_dof} DoF)")
@@ -201,19 +208,19 @@ def cmd_data_check(args) -> int:
     if problems is not None:
         print(f"bodyschema: error: {problems}", file=sys.stderr)
         return EXIT_USAGE
-    print(_ik_line(args.recording, args.allow_extra_columns))
+    print(_ik_line(args.recording, args.allow_extra_columns, robot))
     print(f"usable: no problems found (n_learn = {args.n_learn})")
     return 0
 
 
-def _ik_line(path, allow_extra: bool) -> str:
+def _ik_line(path, allow_extra: bool, robot=None) -> str:
     """Whether fig-7.5 can run on the recording at `path` (its IK columns), and what it finds."""
     import numpy as np
 
     from protocols.armar import data, recording
 
     try:
-        rec, Q_ik = data.joint_recording(path, allow_extra)
+        rec, Q_ik = data.joint_recording(path, allow_extra, robot=robot)
     except recording.RecordingError as exc:
         why = str(exc).partition(": ")[2].partition(";")[0]
         return f"fig-7.5: {why} (the IK's joint angles): fig-7.5 refuses this file, the tables " \
@@ -272,6 +279,7 @@ def cmd_plot(args) -> int:
         raise UsageError(f"no results for {proto.id} in {folder}; run "
                          f"`{_run_command(proto.id, args.scale, out)}` first")
     table, manifest = read_run(folder)
+    proto = proto.for_table(table)
     # everything is computed before anything is written
     claims = outputs.evaluate_claims(proto, table)
     summary = outputs.summary_markdown(proto, table, claims, manifest)
@@ -336,6 +344,12 @@ def parser() -> argparse.ArgumentParser:
                      help="run the protocol on your own recorded data (the protocol's data "
                           "function reads it; same as --set data_path=PATH); a protocol that "
                           "reads no file refuses it")
+    run.add_argument("--robot", metavar="NAME|PATH",
+                     help="the robot of the protocol's cells (same as --set robot=...): a named "
+                          "robot (see `bodyschema robots`) or an MJCF file with hinge joints and "
+                          "a site 'ee'; with --data, the nominal ('inbuilt') model of the arm "
+                          "that made the recording (its joint ranges, its FK when the file has "
+                          "no fk columns, the δ-rule's start, the robot drawn)")
     run.add_argument("--no-cache", action="store_true",
                      help="compute every cell, neither reading nor writing the cell cache")
     run.add_argument("--cell-timeout", type=float, metavar="SECONDS",
