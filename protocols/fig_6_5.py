@@ -77,13 +77,15 @@ PROTOCOL = Protocol(
                   "on this robot 'orders of magnitude below' the classical PSOM's extrapolation "
                   "error would put PSOM+'s extrapolation error below a hundredth of it, which "
                   "is below PSOM+'s own interpolation error for every λ (measured: "
-                  "precondition); the data cannot test the words"),
+                  "precondition); a 'holds' would not be believable"),
               scope="run",
               note="the thesis does not say how its classical PSOM was trained; here it is the "
               "least-squares PSOM (fit_mode lstsq) on the same samples and lattice. On this "
               "1.2 m arm every classical PSOM extrapolates with 1.2-2.2 m mean error, so "
               "'orders of magnitude below' needs PSOM+ below about 12-22 mm in extrapolation "
-              "while its interpolation error is 100 mm or more: not testable here, not 'no'"),
+              "while its interpolation error is 100 mm or more; the measured ratios (1.0-1.8, "
+              "full scale) are far from 100 whatever that precondition says, so the claim does "
+              "not hold (a precondition withholds only a 'holds', suite.claims.provided)"),
     ),
     figure=figure,
 )

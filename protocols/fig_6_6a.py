@@ -33,9 +33,8 @@ RULES = {"refuse-uphill": "a step that raises the loss refused",
 # what the runs showed of a reading, beside its verdicts
 SEEN = {("steepest-descent", "as-printed"):
         "; from the first step factor 1 the printed rule takes steepest descent's first uphill "
-        "steps and the net diverges (errors of 1e20 mm and more at dh6, quick scale), so a "
-        "verdict that holds here (no valid net, nonzero error at σ = 0) holds by divergence, "
-        "not by a local minimum"}
+        "steps and the net diverges (errors of 1e20 mm and more at dh6, quick scale); such a "
+        "reading's verdict is 'diverged' (Claim.diverged_beyond), not a verdict on the thesis"}
 
 
 def symmetry_learner(nu, init, method, step_rule):

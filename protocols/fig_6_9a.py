@@ -51,6 +51,8 @@ PROTOCOL = Protocol(
     inputs="dynamics state",
     targets="torques",
     learners=(LLMS, GPR, LWPR),
+    # not in the thesis's figure: its sentences are about the dynamic KBM by LLMS
+    baselines=(GPR, GPR_QUICK, GPR_SMOKE, LWPR),
     fixed={"robot": "puma560_4dof", "delta_deg": 45.0, "qd_max": 0.25, "qdd_max": 1.0,
            "noise_pct": 5.0, "n_test": 2000, "splits": ("intra",)},
     scales={

@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 
 from .metrics import STATS
-from .protocol import ClaimResult
+from .protocol import ClaimResult, about_learner
 from .table import noise_level, not_installed, ok_rows
 
 _OPS = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
@@ -57,13 +57,75 @@ def unmeasured():
         _UNMEASURED.reset(token)
 
 
+# The rows whose errors a check read (`_measured`'s kept rows): `suite.outputs.evaluate_claims`
+# looks among them for a diverged reading (`diverged`), so no check has to.
+_READ: contextvars.ContextVar = contextvars.ContextVar("read", default=None)
+
+
+@contextlib.contextmanager
+def read_rows():
+    """Collect, while a check runs, the rows whose errors it read (a list of DataFrames)."""
+    found: list[pd.DataFrame] = []
+    token = _READ.set(found)
+    try:
+        yield found
+    finally:
+        _READ.reset(token)
+
+
 def _measured(sel: pd.DataFrame, stat: str = "mean") -> pd.DataFrame:
     """The rows of `sel` with a finite `stat`; the others are noted as needed but unmeasured."""
-    keep = pd.to_numeric(sel[stat], errors="coerce").map(math.isfinite).astype(bool)
-    found = _UNMEASURED.get()
+    values = pd.to_numeric(sel[stat], errors="coerce")
+    keep = values.map(math.isfinite).astype(bool)
+    found, read = _UNMEASURED.get(), _READ.get()
     if found is not None and not keep.all():
-        found.append(sel[~keep])
+        # an infinite error is a diverged reading (suite.outputs), not a missing measurement
+        found.append(sel[~keep & ~values.abs().eq(math.inf)])
+    if read is not None and stat == "mean":
+        read.append(sel[keep | values.abs().eq(math.inf)])
     return sel[keep]
+
+
+def diverged(read: list, table: pd.DataFrame, multiple: float | None,
+             keys: tuple[str, ...] = ()) -> str:
+    """Why the errors a check read (`read_rows`) diverged, or "": an infinite mean error, or one
+    beyond `multiple` times its start: the same learner's mean error at n_train = 0 on the same
+    split (and the same `keys` values) where `table` has one (an online learner's start), else,
+    for a fit that iterated (n_iter > 0), the row's `range` (the extent of the targets)."""
+    if not read or multiple is None:
+        return ""
+    rows = pd.concat(read)
+    rows = rows[~rows.index.duplicated()]
+    mean = pd.to_numeric(rows["mean"], errors="coerce")
+    found = []
+    inf = rows[mean.abs().eq(math.inf)]
+    if len(inf):
+        found.append(f"{len(inf)} cell(s) with an infinite mean error "
+                     f"({', '.join(sorted(set(inf['learner'])))})")
+    keys = [k for k in ("learner", "split", *keys) if k in table and k != "n_train"]
+    ok = ok_rows(table)
+    start = (ok[ok["n_train"] == 0].groupby(keys, dropna=False)["mean"].mean()
+             if "n_train" in ok else pd.Series(dtype=float))
+    finite = rows[mean.map(math.isfinite).astype(bool)]
+    if len(finite):
+        idx = pd.MultiIndex.from_frame(finite[keys]) if len(keys) > 1 else finite[keys[0]]
+        ref = pd.Series(start.reindex(idx).to_numpy(), index=finite.index)
+        of = pd.Series("start", index=finite.index)
+        iterated = (pd.to_numeric(finite.get("n_iter", pd.Series(math.nan, index=finite.index)),
+                                  errors="coerce") > 0)
+        use_range = ref.isna() & iterated & ("range" in finite)
+        if use_range.any():
+            ref[use_range] = pd.to_numeric(finite.loc[use_range, "range"], errors="coerce")
+            of[use_range] = "range"
+        err = pd.to_numeric(finite["mean"], errors="coerce")
+        beyond = (ref > 0) & (err > multiple * ref) & (finite["n_train"] != 0
+                                                        if "n_train" in finite else True)
+        if beyond.any():
+            worst = (err / ref)[beyond].idxmax()
+            found.append(f"{int(beyond.sum())} cell(s) with a mean error beyond {multiple:g}x "
+                         f"their {of[worst]} (worst: {finite.loc[worst, 'learner']}, "
+                         f"{err[worst]:.3g} against {ref[worst]:.3g})")
+    return "; ".join(found)
 
 
 def select(rows: pd.DataFrame, split: str | None = None, where: dict | None = None,
@@ -91,6 +153,11 @@ def _curve(rows: pd.DataFrame, split: str, stat: str = "mean", by: str = "n_trai
     if stat in STATS:
         sel = _measured(sel, stat)
     return sel.groupby(by)[stat].mean().sort_index()
+
+
+def family_name(about: str) -> str:
+    """A learner family's name for a message: "kbm-" -> "KBM", a spec as it is."""
+    return about[:-1].upper() if about.endswith("-") else about
 
 
 def _none(detail: str) -> ClaimResult:
@@ -369,6 +436,8 @@ def lowest(learner: str, split: str = "intra", where=None, n_from: int | None = 
         if sel.empty:
             return _none(f"no cells with m >= {start}")
         mean = sel.groupby("learner")["mean"].mean().sort_values()
+        if not any(about_learner(n, (learner,)) for n in mean.index):
+            return _none(f"not evaluable: no {family_name(learner)} learner ran")
         win = (mean.index[0].startswith(learner) if learner.endswith("-")
                else mean.index[0] == learner)
         return ClaimResult({k: float(v) for k, v in mean.items()}, bool(win),
@@ -672,14 +741,21 @@ def per(column: str, check, require: str = "all"):
 
 
 def provided(precondition, check, reason: str):
-    """`check` only where the data can decide it: when `precondition` fails (holds False) the
-    claim is not evaluable (None), with both results as measured and `reason` in the detail."""
+    """`check` only where the data can decide it: when `precondition` fails (holds False) a
+    verdict of "holds" is withheld (None, not evaluable, `reason` in the detail), never one of
+    "does not": measured values that decide against the thesis decide it. Both results are
+    in measured."""
     def guarded(rows, protocol):
         pre, res = precondition(rows, protocol), check(rows, protocol)
         measured = {"precondition": pre.measured, "check": res.measured}
-        if pre.holds is False:
+        if pre.holds is False and res.holds is not False:
             return ClaimResult(measured, None, f"not evaluable: {reason}"
                                + (f" ({pre.detail})" if pre.detail else ""))
+        if pre.holds is False:
+            # the data decide against the thesis whatever the precondition says
+            return ClaimResult(measured, False, "; ".join(s for s in (
+                res.detail, f"the precondition fails ({reason}), but the measured values decide "
+                "against the claim, so it does not hold") if s))
         return ClaimResult(measured, res.holds, res.detail)
     return guarded
 

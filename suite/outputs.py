@@ -9,11 +9,35 @@ import numpy as np
 import pandas as pd
 
 from . import io
-from .claims import unmeasured
-from .protocol import Protocol
+from .claims import diverged, family_name, read_rows, unmeasured
+from .protocol import Protocol, about_learner
 from .table import ok_rows, unit_of
 
 VERDICT = {True: "yes", False: "**no**", None: "not evaluable"}  # a claim's `reproduced`
+# a claim's `verdict` in claims.json, and as the reports show it
+VERDICTS = ("holds", "does not", "not evaluable", "diverged")
+SHOWN = {"holds": "yes", "does not": "**no**", "not evaluable": "not evaluable",
+         "diverged": "**diverged**"}
+FAILED_STATUSES = ("error", "invalid", "timeout", "out-of-memory", "crashed")
+
+
+def verdict_of(entry: dict) -> str:
+    """A claims.json entry's verdict (files written before `verdict` existed: from
+    `reproduced`)."""
+    if entry.get("verdict") in VERDICTS:
+        return entry["verdict"]
+    return {True: "holds", False: "does not"}.get(entry.get("reproduced"), "not evaluable")
+
+
+def shown(entry: dict) -> str:
+    """The verdict as a table cell, marked when the claim cannot fail."""
+    text = SHOWN[verdict_of(entry)]
+    return text + (" (cannot fail)" if cannot_fail(entry) else "")
+
+
+def cannot_fail(entry: dict) -> str:
+    return "; ".join(f"{kind.replace('_', ' ')}: {entry[kind]}"
+                     for kind in ("by_identity", "by_construction") if entry.get(kind))
 
 
 def _plain(value):
@@ -28,25 +52,63 @@ def _plain(value):
     return value
 
 
-def evaluate_claims(protocol: Protocol, table: pd.DataFrame) -> list[dict]:
-    """Each claim checked on each learner's rows (or once on the whole run for comparisons):
-    thesis words, criterion, measured value, reproduced yes/no/None (not evaluable)."""
+def _targets(claim, protocol: Protocol, table: pd.DataFrame) -> list:
+    """(learner, rows) the claim is checked on: the whole run, or each learner it is about."""
+    if claim.scope == "run":
+        return [("all", table)]
     groups = list(table.groupby("learner", sort=False))
+    if claim.about is not None:
+        chosen = [(n, g) for n, g in groups if about_learner(n, claim.about)]
+        who = " or ".join(family_name(a) for a in claim.about)
+    else:
+        chosen = [(n, g) for n, g in groups if n not in protocol.baselines]
+        who = "non-baseline"
+    return chosen or [("–", None, f"not evaluable: no {who} learner ran")]
+
+
+def _grid_keys(protocol: Protocol) -> tuple[str, ...]:
+    keys = [k for sc in protocol.scales.values()
+            for k in (*sc.grid, *(k for v in sc.variants for k in v)) if k != "learner"]
+    return tuple(k for k in dict.fromkeys(keys) if k not in ("splits", "n_train"))
+
+
+def evaluate_claims(protocol: Protocol, table: pd.DataFrame) -> list[dict]:
+    """Each claim checked on each learner it is about (or once on the whole run for
+    comparisons): thesis words, criterion, measured value, verdict (holds, does not, not
+    evaluable, diverged) and `reproduced` True / False / None (not evaluable or diverged), with
+    whether it can fail (by_identity, by_construction) and where its threshold comes from."""
     out = []
+    keys = _grid_keys(protocol)
     for claim in protocol.claims:
-        targets = [("all", table)] if claim.scope == "run" else groups
-        for learner, rows in targets:
+        for target in _targets(claim, protocol, table):
+            learner, rows = target[0], target[1]
             entry = {"id": claim.id, "reading": claim.reading, "learner": learner,
-                     "thesis": claim.thesis, "criterion": claim.criterion, "note": claim.note}
-            bad = rows[rows["status"].isin(["error", "invalid", "timeout", "out-of-memory",
-                                            "crashed"])]
+                     "thesis": claim.thesis, "criterion": claim.criterion, "note": claim.note,
+                     "by_identity": claim.by_identity, "by_construction": claim.by_construction,
+                     "threshold_source": claim.threshold_source}
+            if rows is None:
+                entry.update(measured=None, reproduced=None, verdict="not evaluable",
+                             detail=target[2])
+                out.append(entry)
+                continue
+            bad = rows[rows["status"].isin(FAILED_STATUSES)]
             try:
-                with unmeasured() as needed:
+                with unmeasured() as needed, read_rows() as read:
                     res = claim.check(rows, protocol)
                 entry.update(measured=_plain(res.measured),
                              reproduced=None if res.holds is None else bool(res.holds),
                              detail=res.detail)
-                if len(bad) and res.holds is not None:
+                why = diverged(read, table, claim.diverged_beyond, keys)
+                invalid = bad[bad["status"] == "invalid"]
+                if len(invalid) and len(invalid) == len(bad):
+                    why = "; ".join(s for s in (why, f"{len(invalid)} row(s) with non-finite "
+                                                "predictions") if s)
+                if why:
+                    # a diverged reading decides nothing about the thesis, whatever the check says
+                    entry.update(reproduced=None, verdict="diverged",
+                                 detail=f"diverged: {why}" + (f" (check: {res.detail})"
+                                                              if res.detail else ""))
+                elif len(bad) and res.holds is not None:
                     # a verdict on part of the data is no verdict: the missing cells may decide it
                     entry.update(reproduced=None, detail=(
                         f"not evaluable: {len(bad)} of {len(rows)} rows failed or gave "
@@ -57,6 +119,8 @@ def evaluate_claims(protocol: Protocol, table: pd.DataFrame) -> list[dict]:
             except Exception as exc:  # a claim that cannot be evaluated says so
                 entry.update(measured=None, reproduced=None,
                              detail=f"not evaluable: {type(exc).__name__}: {exc}")
+            entry.setdefault("verdict", {True: "holds", False: "does not"}.get(
+                entry["reproduced"], "not evaluable"))
             out.append(entry)
     return out
 
@@ -136,9 +200,11 @@ def summary_markdown(protocol: Protocol, table: pd.DataFrame, claims: list[dict]
     for c in claims:
         detail = f" ({c['detail']})" if c.get("detail") else ""
         detail += f" Note: {c['note']}" if c.get("note") else ""
+        detail += f" Cannot fail, {cannot_fail(c)}." if cannot_fail(c) else ""
         reading = "" if c.get("reading", "primary") == "primary" else f" ({c['reading']})"
-        parts.append(f"| {c['id']}{reading} | {c['learner']} | {c['thesis']} | {c['criterion']} | "
-                     f"{format_value(c['measured'])}{detail} | {VERDICT[c['reproduced']]} |")
+        parts.append(f"| {c['id']}{reading} | {c['learner']} | {c['thesis']} | "
+                     f"{c['criterion']}{threshold(c)} | {format_value(c['measured'])}{detail} | "
+                     f"{shown(c)} |")
     if any(c.get("reading", "primary") != "primary" for c in claims):
         parts += ["", "### Readings side by side", "", *readings_table(claims)]
     grid = protocol.scales[manifest["scale"]].grid if manifest["scale"] in protocol.scales else {}
@@ -160,17 +226,48 @@ def summary_markdown(protocol: Protocol, table: pd.DataFrame, claims: list[dict]
     return "\n".join(parts)
 
 
+def threshold(entry: dict) -> str:
+    """The criterion's threshold origin as a suffix of the criterion, or ""."""
+    src = entry.get("threshold_source")
+    return f" (threshold: {src})" if src else ""
+
+
+def counts(claims) -> dict:
+    """Verdict counts of claims.json entries: primary and variant readings that can fail, and
+    apart those that cannot (by identity or construction), each {verdict: n, "n": total}."""
+    out = {group: {"n": 0, **{v: 0 for v in VERDICTS}}
+           for group in ("primary", "variants", "cannot_fail")}
+    for c in claims:
+        group = ("cannot_fail" if cannot_fail(c) else
+                 "primary" if c.get("reading", "primary") == "primary" else "variants")
+        out[group]["n"] += 1
+        out[group][verdict_of(c)] += 1
+    return out
+
+
+def counts_text(claims) -> str:
+    """'3/4; variants 1/2; cannot fail 2/2; diverged 1' for a protocol's claims."""
+    k = counts(claims)
+    text = f"{k['primary']['holds']}/{k['primary']['n']}"
+    if k["variants"]["n"]:
+        text += f"; variants {k['variants']['holds']}/{k['variants']['n']}"
+    if k["cannot_fail"]["n"]:
+        text += f"; cannot fail {k['cannot_fail']['holds']}/{k['cannot_fail']['n']}"
+    div = sum(k[g]["diverged"] for g in k)
+    return text + (f"; diverged {div}" if div else "")
+
+
 def readings_table(claims) -> list[str]:
     """One row per claim and learner: the primary reading's verdict beside each variant's."""
     readings = list(dict.fromkeys(c.get("reading", "primary") for c in claims))
     rows: dict = {}
     for c in claims:
-        rows.setdefault((c["id"], c["learner"]), {})[c.get("reading", "primary")] = c["reproduced"]
+        rows.setdefault((c["id"], c["learner"]), {})[c.get("reading", "primary")] = c
     out = ["| claim | learner | " + " | ".join(readings) + " |",
            "|---|---|" + "---|" * len(readings)]
     for (cid, learner), by in rows.items():
         if len(by) < 2:
             continue
         out.append(f"| {cid} | {learner} | " + " | ".join(
-            VERDICT[by[r]] if r in by else "–" for r in readings) + " |")
+            shown(by[r]) if r in by else "–" for r in readings) + " |")
     return out

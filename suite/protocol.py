@@ -113,6 +113,48 @@ class Claim:
     # "learner": checked on each learner's rows; "run": once on the whole table (comparisons)
     scope: str = "learner"
     reading: str = "primary"
+    # the learners the thesis's sentence is about: specs, or families by a prefix ending in "-"
+    # ("kbm-"); a per-learner claim is checked on those of them that ran (None: every learner
+    # of the run but the protocol's `baselines`); none of them ran: "not evaluable" with that
+    # reason
+    about: tuple[str, ...] | None = None
+    # a claim that follows from an identity of the method (by_identity) or from how the
+    # experiment is set up (by_construction) cannot fail: the reason says why, and the reports
+    # count it apart from the claims that test the thesis
+    by_identity: str = ""
+    by_construction: str = ""
+    # where the criterion's threshold comes from when it is not a number the thesis states:
+    # one of THRESHOLD_SOURCES ("" = not recorded)
+    threshold_source: str = ""
+    # a reading whose error diverges is "diverged", never "holds": an error read by the check
+    # that is non-finite or beyond this multiple of its start (the learner's error at n = 0 where
+    # the table has one, else, for an iterative fit, the targets' range); None: no such test
+    diverged_beyond: float | None = 10.0
+
+    def __post_init__(self):
+        if self.threshold_source not in ("", *THRESHOLD_SOURCES):
+            raise ValueError(f"claim {self.id!r}: threshold_source must be one of "
+                             f"{', '.join(THRESHOLD_SOURCES)}, got {self.threshold_source!r}")
+        if self.scope not in ("learner", "run"):
+            raise ValueError(f"claim {self.id!r}: scope must be 'learner' or 'run', "
+                             f"got {self.scope!r}")
+        if isinstance(self.about, str):
+            object.__setattr__(self, "about", (self.about,))
+
+    @property
+    def cannot_fail(self) -> str:
+        """Why the claim cannot fail ("by identity: ...", "by construction: ..."), or ""."""
+        return "; ".join(f"{kind}: {why}" for kind, why in (
+            ("by identity", self.by_identity), ("by construction", self.by_construction)) if why)
+
+
+# where a claim's threshold comes from (Claim.threshold_source)
+THRESHOLD_SOURCES = ("thesis", "convention", "chosen-before-running", "chosen-after-probe")
+
+
+def about_learner(name: str, about) -> bool:
+    """Whether learner spec `name` is one of `about` (specs, or family prefixes ending in "-")."""
+    return any(name.startswith(a) if a.endswith("-") else name == a for a in about)
 
 
 @dataclass(frozen=True)
@@ -158,6 +200,9 @@ class Protocol:
     # and cache entries, so `run all` computes them once (suite.runner.execute) and a run of
     # this protocol alone reads them from the cache.
     cells_of: str | None = None
+    # learners run beside the thesis's own for comparison, not in the thesis's figure: a
+    # per-learner claim is not checked on them unless it names them (Claim.about)
+    baselines: tuple[str, ...] = ()
 
     def own_learners(self, scale: str) -> list[str]:
         """Every learner spec the protocol runs at `scale`, its variants' included."""

@@ -275,8 +275,8 @@ def test_the_lists_of_cases_name_registered_learners_and_kinds():
 # -- every registered protocol at smoke scale, all in one run ----------------------------------
 
 RUN_ALL = pytest.mark.xdist_group("run-all")   # the fixture runs once, on one worker
-CLAIM_KEYS = {"id", "reading", "learner", "thesis", "criterion", "measured", "reproduced",
-              "detail"}
+CLAIM_KEYS = {"id", "reading", "learner", "thesis", "criterion", "measured", "reproduced", "verdict",
+              "detail", "by_identity", "by_construction", "threshold_source"}
 
 
 @pytest.fixture(scope="module")

@@ -127,11 +127,13 @@ def _report(res) -> None:
     """A protocol's one-line report, and its failures on stderr (above any progress bar)."""
     from tqdm import tqdm
 
-    verdicts = [c["reproduced"] for c in res.claims]
+    from ..outputs import verdict_of
+    verdicts = [verdict_of(c) for c in res.claims]
+    diverged = sum(v == "diverged" for v in verdicts)
     tqdm.write(f"{res.protocol.id}: {len(res.table)} rows in {res.wall_s:.1f} s -> "
-               f"{res.out_dir}/ ; claims reproduced {sum(v is True for v in verdicts)}/"
-               f"{len(verdicts)} (not evaluable {sum(v is None for v in verdicts)})",
-               file=sys.stdout)
+               f"{res.out_dir}/ ; claims reproduced {verdicts.count('holds')}/"
+               f"{len(verdicts)} (not evaluable {verdicts.count('not evaluable')}"
+               + (f", diverged {diverged}" if diverged else "") + ")", file=sys.stdout)
     if not res.ok:
         tqdm.write(f"{res.protocol.id}: {res.failed_cells} failed cell(s); see "
                    f"{res.out_dir}/summary.md", file=sys.stderr)
