@@ -3,8 +3,10 @@
 A check is `check(rows, protocol) -> ClaimResult` (measured value, holds True/False/None for
 "not evaluable", detail). The families:
 
-- curve shape: `peak_at`, `falls_from`, `no_peak`, `drops_by`, `spread`, `trend`,
+- curve shape: `peak_at`, `falls_from`, `no_peak`, `drops_by`, `no_drop`, `spread`, `trend`,
   `mean_vs_median` (the shape of error curves over m, or over a parameter);
+- samples for a precision: `log_samples_ratio`, `samples_against`, `errors_at_pairs`,
+  `samples_to_match`, `lower_at_equal_samples`;
 - error vs noise: `vs_noise` (errors relative to the measured sensor noise, all / any /
   eventually, below or above a factor);
 - error level: `level` (an absolute or range-relative level of a statistic);
@@ -226,6 +228,28 @@ def drops_by(n_by: int, factor: float, split: str = "test", stat: str = "mean"):
         at = float(c[c.index <= n_by].iloc[-1])
         return ClaimResult({"start": float(c[0]), f"after_{n_by}": at, "ratio": at / float(c[0]),
                             "final": float(c.iloc[-1])}, at < factor * float(c[0]))
+    return check
+
+
+def no_drop(factor: float, split: str = "intra", stat: str = "mean"):
+    """Over the whole course (every n_train of the curve) the value never falls below `factor`
+    times the largest value before it: a rise and a later fall counts as a fall (e.g. "the
+    spread nearly does not decrease at all"); measured: start, peak, end, the lowest value after
+    the peak over that peak."""
+    def check(rows, protocol):
+        c = _curve(rows, split, stat)
+        if len(c) < 2:
+            return _none(f"fewer than two points of {split} {stat}")
+        v = c.to_numpy(float)
+        running = np.maximum.accumulate(v)
+        ratio = v[1:] / running[:-1]
+        worst = int(np.argmin(ratio)) + 1
+        return ClaimResult({"start": float(v[0]), "peak": float(v.max()),
+                            "at_peak_n_train": int(c.index[int(np.argmax(v))]),
+                            "end": float(v[-1]), "lowest_over_earlier_peak": float(ratio.min()),
+                            "at_n_train": int(c.index[worst])},
+                           bool(ratio.min() >= factor),
+                           f"{split} {stat} over {len(v)} points")
     return check
 
 
@@ -656,6 +680,61 @@ def log_samples_ratio(a: str, b: str, levels="overlap", parts: int = 2, lo: floa
                             "levels_outside_the_curves": [float(v) for v in outside] or None},
                            holds,
                            f"ln(n_{a}) / ln(n_{b}/{parts}) over {len(table)} levels")
+    return check
+
+
+def samples_against(learner: str, reference: dict, factor: float, split: str = "intra"):
+    """Absolute sample counts: for each precision level of `reference` ({level: samples}, e.g.
+    the thesis's Table 6.1) that the learner's curve crosses in its measured range, the samples
+    it needs (`samples_for`) within `factor` of the reference's (either way); levels outside the
+    curve are listed, not counted (none inside: not evaluable)."""
+    def check(rows, protocol):
+        c = _curve(rows[rows["learner"] == learner], split)
+        if len(c) < 2:
+            return _none(f"fewer than two sample counts of {learner}")
+        table, outside = {}, []
+        for level, ref in reference.items():
+            n = samples_for(c, level)
+            if not math.isfinite(n):
+                outside.append(level)
+                continue
+            table[f"{float(level):g}"] = {"samples": n, "reference": ref, "ratio": n / ref}
+        if not table:
+            return _none(f"no level of the reference inside {learner}'s measured curve")
+        ratios = np.array([v["ratio"] for v in table.values()])
+        return ClaimResult({"levels": table, "min_ratio": float(ratios.min()),
+                            "max_ratio": float(ratios.max()),
+                            "levels_outside_the_curve": [float(v) for v in outside] or None},
+                           bool(((ratios >= 1 / factor) & (ratios <= factor)).all()),
+                           f"{learner}'s samples over the reference's, within x{factor:g}")
+    return check
+
+
+def errors_at_pairs(a: str, b: str, pairs, factor: float, split: str = "intra"):
+    """At given pairs of sample counts (n_a, n_b) (e.g. the thesis's own Table 6.1 pairs), learner
+    a's mean error at n_a and b's at n_b (each read off its curve log-log, only inside its
+    measured range) within `factor` of each other: both sample counts reach one precision on the
+    measured curves. Pairs outside either range are listed, not counted."""
+    def check(rows, protocol):
+        ca, cb = (_curve(rows[rows["learner"] == name], split) for name in (a, b))
+        ca, cb = ca[ca.index > 0], cb[cb.index > 0]
+        if len(ca) < 2 or len(cb) < 2:
+            return _none(f"fewer than two sample counts of {a if len(ca) < 2 else b}")
+        table, outside = {}, []
+        for na, nb in pairs:
+            if not (ca.index.min() <= na <= ca.index.max() and cb.index.min() <= nb <= cb.index.max()):
+                outside.append(f"{na:g}, {nb:g}")
+                continue
+            ea, eb = error_at(ca, na)[0], error_at(cb, nb)[0]
+            table[f"{na:g}, {nb:g}"] = {f"error_{a}": ea, f"error_{b}": eb, "ratio": ea / eb}
+        if not table:
+            return _none("no pair inside both measured curves")
+        ratios = np.array([v["ratio"] for v in table.values()])
+        return ClaimResult({"pairs": table, "min_ratio": float(ratios.min()),
+                            "max_ratio": float(ratios.max()),
+                            "pairs_outside_the_curves": outside or None},
+                           bool(((ratios >= 1 / factor) & (ratios <= factor)).all()),
+                           f"error of {a} at n_a over {b}'s at n_b, within x{factor:g}")
     return check
 
 

@@ -42,7 +42,9 @@ def _mean(table, learner, **where):
 
 
 def _claims(folder):
-    return {c["id"]: c for c in json.loads((folder / "claims.json").read_text())["claims"]}
+    """The primary reading of each claim by id."""
+    return {c["id"]: c for c in json.loads((folder / "claims.json").read_text())["claims"]
+            if c.get("reading", "primary") == "primary"}
 
 
 def test_registered_and_every_output_written(runs):

@@ -6,6 +6,7 @@ from suite import claims
 from suite.protocol import Claim, Protocol, Scale
 
 from .figures import labelled_curves
+from .thesis import IDENTITY
 
 SINGLE = "psom:fit_mode=grid"
 DECOMP = "decomposition:inner=psom:fit_mode=grid"
@@ -86,7 +87,7 @@ PROTOCOL = Protocol(
               "k(ξ, μ) = k_ξ(ξ)·k_μ(μ) on the lattice is the product of the parts' "
               "interpolants, so n_d = 2·k^4 samples do what n_s = k^8 do",
               claims.compare(DECOMP, SINGLE, by=("nodes_per_dim",), test="within",
-                             factor=1e-3), scope="run"),
+                             factor=1e-3), scope="run", by_identity=IDENTITY),
         Claim("error-falls-with-neurons", "(both curves fall as the neurons per dimension grow)",
               "mean error falls at every step of k", claims.falls_from(0, splits=("intra",))),
         Claim("exact-on-the-lattice", "the weights of the neurons are directly assigned to the "

@@ -5,7 +5,7 @@ from suite.protocol import Claim, Protocol
 
 from .fig_6_11 import DECOMP, LABELS, LATTICE, SINGLE
 from .figures import labelled_curves
-from .thesis import LEVELS
+from .thesis import IDENTITY, LEVELS, THESIS_TABLE
 
 
 def figure(table, protocol, artifacts):
@@ -27,12 +27,22 @@ PROTOCOL = Protocol(
               "at each precision level of Table 6.1 inside both measured curves, "
               "ln(n_s) / ln(n_d / 2) lies in [1.5, 2.5] (n_s, n_d read off log-log)",
               claims.log_samples_ratio(SINGLE, DECOMP, LEVELS, parts=2, lo=1.5, hi=2.5),
-              scope="run"),
+              scope="run", by_identity=IDENTITY),
+        Claim("curves-as-the-thesis", "(Fig. 6.12 plots the samples of Table 6.1)", "at every "
+              "precision level of Table 6.1 inside the measured curves, the samples of the single "
+              "network and of the decomposition within a factor 1.5 of the thesis's",
+              claims.all_of(
+                  claims.samples_against(SINGLE, {lv: ns for lv, (ns, _) in THESIS_TABLE.items()},
+                                         1.5),
+                  claims.samples_against(DECOMP, {lv: nd for lv, (_, nd) in THESIS_TABLE.items()},
+                                         1.5)),
+              scope="run", threshold_source="chosen-after-probe",
+              note="the factor was set with the measured table in view (issue 23)"),
         Claim("decomposition-needs-fewer", "how many samples are required for learning to reach "
               "a given precision", "at every such level the decomposition needs fewer samples: "
               "ln(n_s) / ln(n_d / 2) > 1 means n_s > n_d / 2, and here n_d < n_s",
               claims.log_samples_ratio(SINGLE, DECOMP, LEVELS, parts=1, lo=1.0, hi=float("inf")),
-              scope="run"),
+              scope="run", by_identity=IDENTITY + "; and 2·k^4 < k^8 for every k >= 2"),
     ),
     figure=figure,
     drawers=("protocols.decomposition.scene:draw",),

@@ -4,6 +4,7 @@ from suite import claims
 from suite.protocol import Claim, Protocol
 
 from .fig_6_11 import network_scale
+from .thesis import IDENTITY
 from .figures import labelled_curves
 
 SINGLE = "psom:fit_mode=grid"
@@ -72,7 +73,8 @@ PROTOCOL = Protocol(
         Claim("triple-far-fewer", "proving the efficiency of the approach", "that precision "
               "needs fewer than 1 % of the single network's 10^6 samples",
               claims.samples_to_match(SINGLE, TRIPLE, N_SINGLE, lo=1, hi=N_SINGLE / 100),
-              scope="run"),
+              scope="run", by_identity=IDENTITY + ": the triple needs 3·(10^6)^(1/3) = 300 "
+              "samples for the single network's error at 10^6"),
         Claim("triple-more-precise", "renders learning affordable", "at every sample count of "
               "the triple decomposition inside the single network's measured range its mean "
               "error is below the single network's",
@@ -81,7 +83,7 @@ PROTOCOL = Protocol(
               "at 8 log-spaced precision levels inside both measured curves, "
               "ln(n_s) / ln(n_d / 3) lies in [2.5, 3.5]",
               claims.log_samples_ratio(SINGLE, TRIPLE, "overlap", parts=3, lo=2.5, hi=3.5),
-              scope="run"),
+              scope="run", by_identity=IDENTITY),
     ),
     figure=figure,
     drawers=("protocols.decomposition.scene:draw",),

@@ -60,17 +60,22 @@ PROTOCOL = Protocol(
               "speedup provided by the decomposition is similarly obtained with the GMR",
               "at every sample count of the decomposition inside the single network's measured "
               "range, its mean error is below the single network's",
-              claims.lower_at_equal_samples(DECOMP, SINGLE), scope="run"),
+              claims.lower_at_equal_samples(DECOMP, SINGLE), scope="run",
+              threshold_source="chosen-after-probe",
+              note="the Gaussian counts (one per 40 samples) were chosen from a probe run "
+                   "(description); the criterion itself has no free threshold"),
         Claim("similar-speed-up", "(the speed-up is similar to the PSOM's, Table 6.1: "
               "ln(n_s)/ln(n_d/2) ≈ 2)", "at 8 log-spaced precision levels inside both curves "
               "ln(n_s) / ln(n_d / 2) lies in [1.5, 2.5]",
               claims.log_samples_ratio(SINGLE, DECOMP, "overlap", parts=2, lo=1.5, hi=2.5),
               scope="run",
+              threshold_source="chosen-after-probe",
               note="On this short arm in the small box Θ(22.5°) the positions are nearly "
                    "linear in the joint angles, and one GMR of six joints already does well "
                    "with few samples (26 mm from 64 samples); the decomposition is more "
                    "precise at every sample count, by a growing factor, but the ratio of the "
-                   "log sample counts stays well below the PSOM's 2 over the measured range."),
+                   "log sample counts stays well below the PSOM's 2 over the measured range. "
+                   "The Gaussian counts (one per 40 samples) were chosen from a probe run."),
     ),
     figure=figure,
     drawers=("protocols.decomposition.scene:draw",),

@@ -80,10 +80,18 @@ PROTOCOL = Protocol(
               "is below the single network's", claims.compare(BOTH, SINGLE, stat="std",
                                                              where=after_start), scope="run"),
         Claim("single-spread-stays", "which nearly does not decrease at all for the single "
+              "network", "single network, over the whole stream: the std of the error never "
+              "falls below half of its largest value at an earlier checkpoint",
+              claims.only(SINGLE, claims.no_drop(0.5, "intra", "std")), scope="run",
+              threshold_source="chosen-before-running"),
+        Claim("single-spread-stays", "which nearly does not decrease at all for the single "
               "network", "single network: the std of the error at the end of the stream is "
               "above half of its start value",
               claims.only(SINGLE, claims.negate(claims.drops_by(10**9, 0.5, "intra", "std"))),
-              scope="run"),
+              scope="run", reading="variant: start against end only",
+              threshold_source="chosen-before-running",
+              note="the reading the first version checked; it misses a rise and a fall between "
+                   "the start and the end"),
     ),
     figure=figure,
     drawers=("protocols.decomposition.scene:draw",),

@@ -57,10 +57,10 @@ PROTOCOL = Protocol(
         Claim("tool-learned", "the incremental learning of the KBM can equally be applied in a "
               "decomposition for both scenarios of tool use", "tool: the start's mean error is "
               "above 50 mm and the mean error at the end of the stream below 10 mm",
-              start_and_end("tool", 10.0)),
+              start_and_end("tool", 10.0), threshold_source="chosen-after-probe"),
         Claim("shift-learned", "and shift in the joint angles", "shift: the start's mean error "
               "is above 50 mm and the mean error at the end of the stream below 10 mm",
-              start_and_end("shift", 10.0)),
+              start_and_end("shift", 10.0), threshold_source="chosen-after-probe"),
         Claim("fewer-samples-than-psom", "Learning KBM models significantly requires less "
               "training samples compared to the incremental PSOM learning", "tool: within the "
               "first 500 samples the mean error falls below 10 mm (the PSOM decomposition of "
@@ -68,8 +68,10 @@ PROTOCOL = Protocol(
               "about 26 mm)", claims.level("intra", where={"deformation": "tool",
                                                            "n_train": ("<=", 500)},
                                            agg="min", below=10.0),
+              threshold_source="chosen-after-probe",
               note="The thesis compares with Figs. 6.15/6.16 on the shorter dh5; a criterion "
-                   "on this run alone needs a level: 10 mm was fixed before running. For "
+                   "on this run alone needs a level: 10 mm, which the audit of issue 23 found "
+                   "set after a probe of the stream. For "
                    "comparison, the PSOM decomposition of Fig. 6.15a stays above its "
                    "lattice's own error (about 22 mm on dh5) however long it learns, while the "
                    "KBM parts keep falling (end of the stream in the tool-learned claim)."),
