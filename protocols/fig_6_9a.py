@@ -76,6 +76,12 @@ PROTOCOL = Protocol(
               "grid on, the mean interpolation torque error is below the sensor (mean norm of the "
               "added noise) at every larger m; measured: that m",
               claims.vs_noise("intra", require="eventually")),
+        Claim("parameters-table-3.1", "the number of the model parameters (1,831, see Table. "
+              "3.1)", "the fitted dynamic KBM of the 4 joints has 4 · 1,831 = 7,324 parameters "
+              "(1,831 per joint's torque) in every cell",
+              claims.all_of(claims.level(None, stat="n_params", agg="min", above=4 * P4 - 0.5),
+                            claims.level(None, stat="n_params", agg="max", below=4 * P4 + 0.5)),
+              about=(LLMS,), threshold_source="thesis"),
     ),
     figure=figure,
     drawers=("suite.recording.torques:draw",),
