@@ -475,6 +475,8 @@ def noise_equals(thesis: float, rel_tol: float = 0.05):
     """The measured sensor noise is within rel_tol of the thesis's value."""
     def check(rows, protocol):
         v = noise_level(rows)
+        if not math.isfinite(v):
+            return _none("no noise measured")
         return ClaimResult({"noise": v, "thesis": thesis, "ratio": v / thesis},
                            abs(v - thesis) <= rel_tol * thesis)
     return check
@@ -518,6 +520,8 @@ def every_learner_measured(ignore_not_installed: bool = True):
     claim false unless `ignore_not_installed` is False: it is listed under
     `learners_not_installed` with the install command (once, not cell by cell)."""
     def check(rows, protocol):
+        if rows.empty:
+            return _none("no rows")
         finite = ok_rows(rows, finite=True)   # a learner's unmeasured cells decide nothing here
         absent = not_installed(rows)
         missing = sorted(set(rows["learner"]) - set(finite["learner"])

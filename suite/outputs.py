@@ -10,7 +10,7 @@ import pandas as pd
 
 from . import io
 from .claims import diverged, family_name, read_rows, unmeasured
-from .protocol import Protocol, about_learner
+from .protocol import ClaimResult, Protocol, about_learner
 from .table import ok_rows, unit_of
 
 VERDICT = {True: "yes", False: "**no**", None: "not evaluable"}  # a claim's `reproduced`
@@ -92,13 +92,20 @@ def evaluate_claims(protocol: Protocol, table: pd.DataFrame) -> list[dict]:
                 out.append(entry)
                 continue
             bad = rows[rows["status"].isin(FAILED_STATUSES)]
+            with unmeasured() as needed, read_rows() as read:
+                try:
+                    res, failure = claim.check(rows, protocol), None
+                except Exception as exc:  # a claim that cannot be evaluated says so
+                    res, failure = None, exc
             try:
-                with unmeasured() as needed, read_rows() as read:
-                    res = claim.check(rows, protocol)
+                why = diverged(read, table, claim.diverged_beyond, keys)
+                if failure is not None and not why:
+                    raise failure
+                if res is None:     # the check failed on a diverged reading
+                    res = ClaimResult(None, None, f"{type(failure).__name__}: {failure}")
                 entry.update(measured=_plain(res.measured),
                              reproduced=None if res.holds is None else bool(res.holds),
                              detail=res.detail)
-                why = diverged(read, table, claim.diverged_beyond, keys)
                 invalid = bad[bad["status"] == "invalid"]
                 if len(invalid) and len(invalid) == len(bad):
                     why = "; ".join(s for s in (why, f"{len(invalid)} row(s) with non-finite "
