@@ -3,8 +3,10 @@
 A check is `check(rows, protocol) -> ClaimResult` (measured value, holds True/False/None for
 "not evaluable", detail). The families:
 
-- curve shape: `peak_at`, `falls_from`, `no_peak`, `drops_by`, `spread`, `trend`,
+- curve shape: `peak_at`, `falls_from`, `no_peak`, `drops_by`, `no_drop`, `spread`, `trend`,
   `mean_vs_median` (the shape of error curves over m, or over a parameter);
+- samples for a precision: `log_samples_ratio`, `samples_against`, `errors_at_pairs`,
+  `samples_to_match`, `lower_at_equal_samples`;
 - error vs noise: `vs_noise` (errors relative to the measured sensor noise, all / any /
   eventually, below or above a factor);
 - error level: `level` (an absolute or range-relative level of a statistic);
@@ -31,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from .metrics import STATS
-from .protocol import ClaimResult
+from .protocol import ClaimResult, about_learner
 from .table import noise_level, not_installed, ok_rows
 
 _OPS = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
@@ -57,13 +59,75 @@ def unmeasured():
         _UNMEASURED.reset(token)
 
 
+# The rows whose errors a check read (`_measured`'s kept rows): `suite.outputs.evaluate_claims`
+# looks among them for a diverged reading (`diverged`), so no check has to.
+_READ: contextvars.ContextVar = contextvars.ContextVar("read", default=None)
+
+
+@contextlib.contextmanager
+def read_rows():
+    """Collect, while a check runs, the rows whose errors it read (a list of DataFrames)."""
+    found: list[pd.DataFrame] = []
+    token = _READ.set(found)
+    try:
+        yield found
+    finally:
+        _READ.reset(token)
+
+
 def _measured(sel: pd.DataFrame, stat: str = "mean") -> pd.DataFrame:
     """The rows of `sel` with a finite `stat`; the others are noted as needed but unmeasured."""
-    keep = pd.to_numeric(sel[stat], errors="coerce").map(math.isfinite).astype(bool)
-    found = _UNMEASURED.get()
+    values = pd.to_numeric(sel[stat], errors="coerce")
+    keep = values.map(math.isfinite).astype(bool)
+    found, read = _UNMEASURED.get(), _READ.get()
     if found is not None and not keep.all():
-        found.append(sel[~keep])
+        # an infinite error is a diverged reading (suite.outputs), not a missing measurement
+        found.append(sel[~keep & ~values.abs().eq(math.inf)])
+    if read is not None and stat == "mean":
+        read.append(sel[keep | values.abs().eq(math.inf)])
     return sel[keep]
+
+
+def diverged(read: list, table: pd.DataFrame, multiple: float | None,
+             keys: tuple[str, ...] = ()) -> str:
+    """Why the errors a check read (`read_rows`) diverged, or "": an infinite mean error, or one
+    beyond `multiple` times its start: the same learner's mean error at n_train = 0 on the same
+    split (and the same `keys` values) where `table` has one (an online learner's start), else,
+    for a fit that iterated (n_iter > 0), the row's `range` (the extent of the targets)."""
+    if not read or multiple is None:
+        return ""
+    rows = pd.concat(read)
+    rows = rows[~rows.index.duplicated()]
+    mean = pd.to_numeric(rows["mean"], errors="coerce")
+    found = []
+    inf = rows[mean.abs().eq(math.inf)]
+    if len(inf):
+        found.append(f"{len(inf)} cell(s) with an infinite mean error "
+                     f"({', '.join(sorted(set(inf['learner'])))})")
+    keys = [k for k in ("learner", "split", *keys) if k in table and k != "n_train"]
+    ok = ok_rows(table)
+    start = (ok[ok["n_train"] == 0].groupby(keys, dropna=False)["mean"].mean()
+             if "n_train" in ok else pd.Series(dtype=float))
+    finite = rows[mean.map(math.isfinite).astype(bool)]
+    if len(finite):
+        idx = pd.MultiIndex.from_frame(finite[keys]) if len(keys) > 1 else finite[keys[0]]
+        ref = pd.Series(start.reindex(idx).to_numpy(), index=finite.index)
+        of = pd.Series("start", index=finite.index)
+        iterated = (pd.to_numeric(finite.get("n_iter", pd.Series(math.nan, index=finite.index)),
+                                  errors="coerce") > 0)
+        use_range = ref.isna() & iterated & ("range" in finite)
+        if use_range.any():
+            ref[use_range] = pd.to_numeric(finite.loc[use_range, "range"], errors="coerce")
+            of[use_range] = "range"
+        err = pd.to_numeric(finite["mean"], errors="coerce")
+        beyond = (ref > 0) & (err > multiple * ref) & (finite["n_train"] != 0
+                                                        if "n_train" in finite else True)
+        if beyond.any():
+            worst = (err / ref)[beyond].idxmax()
+            found.append(f"{int(beyond.sum())} cell(s) with a mean error beyond {multiple:g}x "
+                         f"their {of[worst]} (worst: {finite.loc[worst, 'learner']}, "
+                         f"{err[worst]:.3g} against {ref[worst]:.3g})")
+    return "; ".join(found)
 
 
 def select(rows: pd.DataFrame, split: str | None = None, where: dict | None = None,
@@ -91,6 +155,11 @@ def _curve(rows: pd.DataFrame, split: str, stat: str = "mean", by: str = "n_trai
     if stat in STATS:
         sel = _measured(sel, stat)
     return sel.groupby(by)[stat].mean().sort_index()
+
+
+def family_name(about: str) -> str:
+    """A learner family's name for a message: "kbm-" -> "KBM", a spec as it is."""
+    return about[:-1].upper() if about.endswith("-") else about
 
 
 def _none(detail: str) -> ClaimResult:
@@ -159,6 +228,28 @@ def drops_by(n_by: int, factor: float, split: str = "test", stat: str = "mean"):
         at = float(c[c.index <= n_by].iloc[-1])
         return ClaimResult({"start": float(c[0]), f"after_{n_by}": at, "ratio": at / float(c[0]),
                             "final": float(c.iloc[-1])}, at < factor * float(c[0]))
+    return check
+
+
+def no_drop(factor: float, split: str = "intra", stat: str = "mean"):
+    """Over the whole course (every n_train of the curve) the value never falls below `factor`
+    times the largest value before it: a rise and a later fall counts as a fall (e.g. "the
+    spread nearly does not decrease at all"); measured: start, peak, end, the lowest value after
+    the peak over that peak."""
+    def check(rows, protocol):
+        c = _curve(rows, split, stat)
+        if len(c) < 2:
+            return _none(f"fewer than two points of {split} {stat}")
+        v = c.to_numpy(float)
+        running = np.maximum.accumulate(v)
+        ratio = v[1:] / running[:-1]
+        worst = int(np.argmin(ratio)) + 1
+        return ClaimResult({"start": float(v[0]), "peak": float(v.max()),
+                            "at_peak_n_train": int(c.index[int(np.argmax(v))]),
+                            "end": float(v[-1]), "lowest_over_earlier_peak": float(ratio.min()),
+                            "at_n_train": int(c.index[worst])},
+                           bool(ratio.min() >= factor),
+                           f"{split} {stat} over {len(v)} points")
     return check
 
 
@@ -369,6 +460,8 @@ def lowest(learner: str, split: str = "intra", where=None, n_from: int | None = 
         if sel.empty:
             return _none(f"no cells with m >= {start}")
         mean = sel.groupby("learner")["mean"].mean().sort_values()
+        if not any(about_learner(n, (learner,)) for n in mean.index):
+            return _none(f"not evaluable: no {family_name(learner)} learner ran")
         win = (mean.index[0].startswith(learner) if learner.endswith("-")
                else mean.index[0] == learner)
         return ClaimResult({k: float(v) for k, v in mean.items()}, bool(win),
@@ -382,6 +475,8 @@ def noise_equals(thesis: float, rel_tol: float = 0.05):
     """The measured sensor noise is within rel_tol of the thesis's value."""
     def check(rows, protocol):
         v = noise_level(rows)
+        if not math.isfinite(v):
+            return _none("no noise measured")
         return ClaimResult({"noise": v, "thesis": thesis, "ratio": v / thesis},
                            abs(v - thesis) <= rel_tol * thesis)
     return check
@@ -425,6 +520,8 @@ def every_learner_measured(ignore_not_installed: bool = True):
     claim false unless `ignore_not_installed` is False: it is listed under
     `learners_not_installed` with the install command (once, not cell by cell)."""
     def check(rows, protocol):
+        if rows.empty:
+            return _none("no rows")
         finite = ok_rows(rows, finite=True)   # a learner's unmeasured cells decide nothing here
         absent = not_installed(rows)
         missing = sorted(set(rows["learner"]) - set(finite["learner"])
@@ -590,6 +687,61 @@ def log_samples_ratio(a: str, b: str, levels="overlap", parts: int = 2, lo: floa
     return check
 
 
+def samples_against(learner: str, reference: dict, factor: float, split: str = "intra"):
+    """Absolute sample counts: for each precision level of `reference` ({level: samples}, e.g.
+    the thesis's Table 6.1) that the learner's curve crosses in its measured range, the samples
+    it needs (`samples_for`) within `factor` of the reference's (either way); levels outside the
+    curve are listed, not counted (none inside: not evaluable)."""
+    def check(rows, protocol):
+        c = _curve(rows[rows["learner"] == learner], split)
+        if len(c) < 2:
+            return _none(f"fewer than two sample counts of {learner}")
+        table, outside = {}, []
+        for level, ref in reference.items():
+            n = samples_for(c, level)
+            if not math.isfinite(n):
+                outside.append(level)
+                continue
+            table[f"{float(level):g}"] = {"samples": n, "reference": ref, "ratio": n / ref}
+        if not table:
+            return _none(f"no level of the reference inside {learner}'s measured curve")
+        ratios = np.array([v["ratio"] for v in table.values()])
+        return ClaimResult({"levels": table, "min_ratio": float(ratios.min()),
+                            "max_ratio": float(ratios.max()),
+                            "levels_outside_the_curve": [float(v) for v in outside] or None},
+                           bool(((ratios >= 1 / factor) & (ratios <= factor)).all()),
+                           f"{learner}'s samples over the reference's, within x{factor:g}")
+    return check
+
+
+def errors_at_pairs(a: str, b: str, pairs, factor: float, split: str = "intra"):
+    """At given pairs of sample counts (n_a, n_b) (e.g. the thesis's own Table 6.1 pairs), learner
+    a's mean error at n_a and b's at n_b (each read off its curve log-log, only inside its
+    measured range) within `factor` of each other: both sample counts reach one precision on the
+    measured curves. Pairs outside either range are listed, not counted."""
+    def check(rows, protocol):
+        ca, cb = (_curve(rows[rows["learner"] == name], split) for name in (a, b))
+        ca, cb = ca[ca.index > 0], cb[cb.index > 0]
+        if len(ca) < 2 or len(cb) < 2:
+            return _none(f"fewer than two sample counts of {a if len(ca) < 2 else b}")
+        table, outside = {}, []
+        for na, nb in pairs:
+            if not (ca.index.min() <= na <= ca.index.max() and cb.index.min() <= nb <= cb.index.max()):
+                outside.append(f"{na:g}, {nb:g}")
+                continue
+            ea, eb = error_at(ca, na)[0], error_at(cb, nb)[0]
+            table[f"{na:g}, {nb:g}"] = {f"error_{a}": ea, f"error_{b}": eb, "ratio": ea / eb}
+        if not table:
+            return _none("no pair inside both measured curves")
+        ratios = np.array([v["ratio"] for v in table.values()])
+        return ClaimResult({"pairs": table, "min_ratio": float(ratios.min()),
+                            "max_ratio": float(ratios.max()),
+                            "pairs_outside_the_curves": outside or None},
+                           bool(((ratios >= 1 / factor) & (ratios <= factor)).all()),
+                           f"error of {a} at n_a over {b}'s at n_b, within x{factor:g}")
+    return check
+
+
 def samples_to_match(a: str, b: str, n: float, lo: float, hi: float, split: str = "intra"):
     """Fig. 6.13: learner a's mean error at n samples (log-log along its curve; extrapolated
     along its last segment when n lies beyond it, and said so) and the samples learner b needs
@@ -672,14 +824,21 @@ def per(column: str, check, require: str = "all"):
 
 
 def provided(precondition, check, reason: str):
-    """`check` only where the data can decide it: when `precondition` fails (holds False) the
-    claim is not evaluable (None), with both results as measured and `reason` in the detail."""
+    """`check` only where the data can decide it: when `precondition` fails (holds False) a
+    verdict of "holds" is withheld (None, not evaluable, `reason` in the detail), never one of
+    "does not": measured values that decide against the thesis decide it. Both results are
+    in measured."""
     def guarded(rows, protocol):
         pre, res = precondition(rows, protocol), check(rows, protocol)
         measured = {"precondition": pre.measured, "check": res.measured}
-        if pre.holds is False:
+        if pre.holds is False and res.holds is not False:
             return ClaimResult(measured, None, f"not evaluable: {reason}"
                                + (f" ({pre.detail})" if pre.detail else ""))
+        if pre.holds is False:
+            # the data decide against the thesis whatever the precondition says
+            return ClaimResult(measured, False, "; ".join(s for s in (
+                res.detail, f"the precondition fails ({reason}), but the measured values decide "
+                "against the claim, so it does not hold") if s))
         return ClaimResult(measured, res.holds, res.detail)
     return guarded
 
