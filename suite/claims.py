@@ -262,6 +262,8 @@ def spread(max_ratio: float, split: str = "intra", over: str = "n_train", per: s
         if sel.empty:
             return _none("no rows")
         mean = sel.groupby([per, over])["mean"].mean().unstack()
+        if mean.shape[1] < 2:   # one value: a spread of one number decides nothing
+            return _none(f"no rows of a second {over} (a spread needs two)")
         ratio = mean.max(axis=1) / mean.min(axis=1)
         return ClaimResult({f"max_ratio_over_{over}": float(ratio.max()),
                             f"at_{per}": float(ratio.idxmax())}, bool(ratio.max() <= max_ratio))

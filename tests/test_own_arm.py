@@ -205,7 +205,7 @@ def test_a_seven_joint_arm_with_one_trial_beats_its_fk_and_says_what_it_cannot_e
                 "--set", "n_learn=2500") == 0
     t = _rows(out, "table-7.2")
     assert set(t["status"]) == {"ok"} and set(t["split"]) == {"T1"}
-    fk = t[t["learner"].str.contains("fk")]["mean"].iloc[0]
+    fk = t[t["learner"].str.contains("channel=fk")]["mean"].iloc[0]
     pls = t[t["learner"].str.startswith("kbm-pls")]["mean"]
     assert len(pls) == 2 and (pls < 0.2 * fk).all(), (pls.tolist(), fk)
     claims = json.loads((out / "table-7.2" / "claims.json").read_text())["claims"]
@@ -238,7 +238,7 @@ def test_the_delta_rule_from_a_named_mjcf_beats_it_and_the_files_contents_key_th
     t = _rows(out, "table-7.4")
     assert set(t["status"]) == {"ok"} and set(t["robot"]) == {str(mjcf)}
     delta = t[t["learner"].str.startswith("kbm-delta")]
-    fk = t[t["learner"].str.contains("fk")]
+    fk = t[t["learner"].str.contains("channel=fk")]
     assert len(delta) == 4 and len(fk) == 2
     for k in (1, 2):
         base = fk[fk["split"] == f"T{k}"]["mean"].iloc[0]
@@ -248,13 +248,13 @@ def test_the_delta_rule_from_a_named_mjcf_beats_it_and_the_files_contents_key_th
     assert "trained on T_L^1 | trained on T_L^2 | FK |" in summary
     assert "| T1 | mean | – " not in summary              # integer labels read as such
     manifest = lambda: json.loads((out / "table-7.4" / "manifest.json").read_text())  # noqa
-    assert _run("table-7.4", out, *args) == 0 and manifest()["cached_cells"] == 6
+    assert _run("table-7.4", out, *args) == 0 and manifest()["cached_cells"] == manifest()["cells"] == 5
     # the same file name, another arm: the FK and every cell are new
     text = mjcf.read_text()
     assert text.count('pos="0 0 0.1625"') == 1
     mjcf.write_text(text.replace('pos="0 0 0.1625"', 'pos="0 0 0.2"'))
     assert _run("table-7.4", out, *args) == 0 and manifest()["cached_cells"] == 0
-    assert abs(_rows(out, "table-7.4").query("learner.str.contains('fk')")["mean"].iloc[0] -
+    assert abs(_rows(out, "table-7.4").query("learner.str.contains('channel=fk')")["mean"].iloc[0] -
                fk["mean"].iloc[0]) > 1.0
     # one robot at a time
     assert _run("table-7.4", out, *args, "--set", "robot=panda") == 2

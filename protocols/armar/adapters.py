@@ -117,7 +117,11 @@ def cached_fk_net(rec: Recording, learn: np.ndarray, alpha=None, model=None) -> 
     are all the FK there is), fitted to the recorded FK at every recorded posture."""
     if model is not None:
         name, fk, limits = model
-        tag = f"model:{name}:{np.asarray(limits).tobytes().hex()}:{alpha}"
+        # the model by what it computes (8 fixed postures), not by its name alone: an MJCF
+        # file edited in place keeps its name
+        probe = model_postures(np.asarray(limits, float))[:8]
+        print_ = hashlib.sha1(np.ascontiguousarray(fk(probe), float).tobytes()).hexdigest()
+        tag = f"model:{name}:{np.asarray(limits).tobytes().hex()}:{alpha}:{print_}"
 
         def compute():
             Q = model_postures(np.asarray(limits, float))

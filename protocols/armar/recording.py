@@ -271,7 +271,6 @@ def checking_robot():
 ROBOT = "robot"  # the cell parameter naming the nominal ("inbuilt") model: --set robot=NAME|PATH
 
 
-@functools.lru_cache(maxsize=8)
 def nominal_robot(name_or_path: str | None = None):
     """The nominal ("inbuilt") model a cell's parameter `robot` names: the ARMAR-IIIb left arm
     (`checking_robot()`, the default), another named robot (`robots.load`, its site "ee") or an
@@ -279,6 +278,16 @@ def nominal_robot(name_or_path: str | None = None):
     ranges, its FK when the file has no fk columns, and the robot drawn. Unknown: UsageError."""
     if name_or_path in (None, "", armar3.NAME):
         return checking_robot()
+    key, digest = str(name_or_path), ""
+    if key.lower().endswith(".xml") and Path(key).is_file():
+        digest = hashlib.sha256(read_input(Path(key), "robot", UsageError)).hexdigest()
+    return _nominal(key, digest)
+
+
+@functools.lru_cache(maxsize=8)
+def _nominal(name_or_path: str, digest: str):
+    """The robot `name_or_path` names, an MJCF file by the SHA-256 of its contents (a file
+    changed in place is loaded anew)."""
     try:
         return robots.load(name_or_path)
     except robots.RobotError as exc:
@@ -351,7 +360,7 @@ def _parsed(path: str, digest: str, robot, data: bytes, shown: Path) -> Recordin
     """The recording in `data` (the contents of `path`, `shown` in messages as the user named
     it), format checked, memoized by contents: a file overwritten in place, even with its old
     time stamp, is read anew."""
-    key = (path, digest, robot.name, robot.n_dof)
+    key = (path, digest, robot)   # the robot itself: another model of the same name is another FK
     if key not in _PARSED:
         rec = _parse(shown, data, robot.n_dof, _fk_of(robot))
         while len(_PARSED) >= 4:
