@@ -41,6 +41,9 @@ WORDS: dict[str, FillWord] = {w.word: w for w in (
     FillWord("joint-range",
              "the range of each joint's limits of the cell's robot, one number per joint "
              "(rad; LWPR's norm_in: the expected variation of the inputs)", 1.0),
+    FillWord("cell-robot",
+             "the nominal model of the cell's robot: its name in the robots catalogue or its "
+             "MJCF path, without the tool or offsets the true arm has (calib's robot)", "dh3"),
 )}
 
 

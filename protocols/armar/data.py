@@ -62,7 +62,8 @@ def _fills(rec, learn, coord_noise_m, robot=None, p=None) -> dict:
             "measured-noise-max": float(coord_noise_m.max()),
             "measured-noise-per-coordinate": coord_noise_m.copy(),
             "inbuilt-fk": lambda params: cached_fk_net(rec, learn, params.get("alpha"), model),
-            "joint-range": limits[:, 1] - limits[:, 0]}
+            "joint-range": limits[:, 1] - limits[:, 0],
+            "cell-robot": str((p or {}).get("robot") or armar3.NAME)}
 
 
 def nominal_fk(rec: Recording, robot, p: dict):
@@ -93,7 +94,7 @@ def _prepare(p, rec, seed):
 # ---------------------------------------------------------------------------- data functions
 
 @measures("measured-noise", "measured-noise-max", "measured-noise-per-coordinate",
-          "inbuilt-fk", "joint-range")
+          "inbuilt-fk", "joint-range", "cell-robot")
 @reads("n_learn", "max_eval", "lwpr_init", "lwpr_init_every", "describe", "overview_samples",
        "excerpt", "allow_extra_columns", "robot", *SURROGATE)
 @reads_files(DATA_PATH)
@@ -113,7 +114,8 @@ def trials(cell) -> Data:
     output, 'inbuilt-fk' the control net of `adapters.cached_fk_net` (δ-rule init: the
     nominal model's FK fitted over its whole joint box; `nominal_fk`),
     'joint-range' the range of each joint's limits (LWPR's norm_in: "the expected variation" of
-    the inputs, as the library's documentation advises).
+    the inputs, as the library's documentation advises), 'cell-robot' the nominal model's name
+    or path (parameter robot, default the ARMAR-IIIb left arm: calib's robot).
 
     A recorded channel (learner `adapters.Observed`): its values as test inputs, the ground
     truth as truth; splits "all" (Euclidean), "x", "y", "z" (absolute coordinate errors) over

@@ -34,22 +34,26 @@ def errors_mm(pred, truth):
 
 # the fill words of `noise_fills`
 FILL_WORDS = ("measured-noise", "measured-noise-max", "measured-noise-per-coordinate",
-              "joint-range")
+              "joint-range", "cell-robot")
 
 
-def noise_fills(coord_noise_m: float, per_coordinate_m=None, body=None) -> dict:
+def noise_fills(coord_noise_m: float, per_coordinate_m=None, body=None, nominal=None) -> dict:
     """The fill words (`learners.fill`) a kinematics cell measures: 'measured-noise' is the mean
     per-coordinate error that the joint noise causes in this cell's training data, in m, pooled
     over the coordinates (what an experimenter measures in simulation; Fig. 6.7b's e_max),
     'measured-noise-max' the largest coordinate's, 'measured-noise-per-coordinate' each
     coordinate's on its own, a tuple (n_outputs,) (`per_coordinate_m`; the pooled value if not
-    given), 'joint-range' the range of each joint of the cell's robot `body` (rad)."""
+    given), 'joint-range' the range of each joint of the cell's robot `body` (rad), 'cell-robot'
+    the cell's robot parameter `nominal` (a name or MJCF path: the arm without its tool and
+    offsets, the model a calibration starts from)."""
     per = tuple(float(x) for x in np.atleast_1d(
         coord_noise_m if per_coordinate_m is None else per_coordinate_m))
     out = {"measured-noise": coord_noise_m, "measured-noise-max": max(per),
            "measured-noise-per-coordinate": per}
     if body is not None:
         out["joint-range"] = body.joint_ranges[:, 1] - body.joint_ranges[:, 0]
+    if nominal is not None:
+        out["cell-robot"] = str(nominal)
     return out
 
 
@@ -98,7 +102,7 @@ def _data(cell, Q, Y, v_mm, coord_noise_m, per_coord_m, body, coordinate, **extr
     return Data(Q, Y, tests, QUANTITY, UNIT, errors_mm, noise=v_mm,
                 range=_range_mm(next(iter(tests.values())).truth),
                 columns={"coord_noise_mm": coord_noise_m * 1000.0, "n_dof": body.n_dof},
-                fills=noise_fills(coord_noise_m, per_coord_m, body), **extra)
+                fills=noise_fills(coord_noise_m, per_coord_m, body, cell.p["robot"]), **extra)
 
 
 @measures(*FILL_WORDS)
