@@ -211,8 +211,10 @@ def identifiable_basis(kin: KinematicParameters, seed: int = 0):
 
 
 class Calibration(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
-    """Parametric calibration of the known robot: joint offsets, link errors and the marker
-    offset of its nominal MuJoCo model by Levenberg-Marquardt (scipy, MuJoCo Jacobians).
+    """Calibration of a known arm's MuJoCo model: joint offsets, link and marker errors by LM.
+
+    The nominal model's parameters are identified by Levenberg-Marquardt (scipy) with analytic
+    Jacobians from MuJoCo's frames (module docstring).
 
     Parameters
     ----------

@@ -52,8 +52,9 @@ def _cholesky_rank1(R, Phi):
 
 
 class ISSGP(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
-    """Incremental sparse spectrum GP regression (Gijsberts & Metta 2013): random Fourier
-    features learned by recursive least squares; `partial_fit` for online learning.
+    """I-SSGP: random Fourier features by recursive least squares (Gijsberts & Metta 2013).
+
+    Incremental sparse spectrum GP regression; `partial_fit` for online learning.
 
     Parameters
     ----------

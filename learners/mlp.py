@@ -52,8 +52,9 @@ def parse_hidden(hidden) -> tuple[int, ...]:
 
 
 class MLP(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
-    """Multilayer perceptron (scikit-learn MLPRegressor, tanh, Adam) with input/output
-    standardisation and early stopping; `partial_fit` for online learning.
+    """Multilayer perceptron (scikit-learn MLPRegressor), standardised, early stopping.
+
+    tanh, Adam, input and output standardisation; `partial_fit` for online learning.
 
     Parameters
     ----------

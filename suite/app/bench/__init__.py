@@ -7,11 +7,12 @@ from __future__ import annotations
 
 
 def _benches() -> dict:
-    from . import baselines, decomposition, kbm, lwpr, sweeps
+    from . import baselines, decomposition, kbm, lwpr, new_baselines, sweeps
     return {"kbm-llms": kbm.bench_kbm_llms, "kbm-delta": kbm.bench_kbm_delta,
             "kbm-pls": kbm.bench_kbm_pls, "kbm-symmetry": kbm.bench_kbm_symmetry,
             "dbm": kbm.bench_dbm, "baselines": baselines.bench, "lwpr": lwpr.bench,
-            "decomposition": decomposition.bench, "sweeps": sweeps.bench}
+            "decomposition": decomposition.bench, "sweeps": sweeps.bench,
+            "new-baselines": new_baselines.bench}
 
 
 def main(argv=None) -> None:
