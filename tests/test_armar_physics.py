@@ -1,0 +1,112 @@
+"""The physics surrogate of chapter 7 (protocols/armar/physics.py): its geometry and algebra
+checked against direct computations."""
+import math
+
+import numpy as np
+import pytest
+
+import robots
+from protocols.armar import physics as ph
+from robots import armar3
+
+
+def _configs(n=300, seed=0):
+    lim = np.asarray(armar3.load_params().qlim, float)
+    return np.random.default_rng(seed).uniform(lim[:, 0], lim[:, 1], (n, 7))
+
+
+def test_nominal_arm_is_the_mujoco_model():
+    Q = _configs()
+    model = robots.load(armar3.NAME, site="wrist_marker")
+    assert np.abs(ph.nominal_arm().fk(Q) - model.fk(Q)).max() < 1e-12
+
+
+def test_triangulation_exact_on_noise_free_pixels():
+    head = ph.real_head()          # any head: its own cameras see and triangulate
+    rng = np.random.default_rng(1)
+    P = np.column_stack([rng.uniform(-0.6, 0.0, 200), rng.uniform(0.3, 0.7, 200),
+                         rng.uniform(-0.3, 0.2, 200)])
+    H = ph.head_gaze(ph.nominal_head(), P)
+    o, R = ph.head_cameras(head, H)
+    f = ph.PARAMETERS["focal_px"]["value"]
+    uv = [ph.project(P, o[c], R[c], f)[0] for c in (0, 1)]
+    assert np.abs(ph.triangulate(uv, o, R, f) - P).max() < 1e-9
+    # and a pixel of error moves the point, mostly along the line of sight
+    moved = ph.triangulate((uv[0] + [1.0, 0.0], uv[1]), o, R, f)
+    assert np.linalg.norm(moved - P, axis=1).min() > 1e-4
+
+
+def test_gaze_centres_the_target_within_the_ranges():
+    head = ph.nominal_head()
+    P = np.array([[-0.3, 0.5, 0.0], [-0.2, 0.45, -0.1]])
+    o, R = ph.head_cameras(head, ph.head_gaze(head, P))
+    for c in (0, 1):
+        uv, seen = ph.project(P, o[c], R[c], ph.PARAMETERS["focal_px"]["value"])
+        assert seen.all()
+        assert np.abs(uv - [320, 240]).max() < 1e-6
+    # a point behind the head cannot be looked at: outside the image
+    behind = np.array([[0.0, -0.6, 0.2]])
+    o, R = ph.head_cameras(head, ph.head_gaze(head, behind))
+    assert not ph.project(behind, o[0], R[0], ph.PARAMETERS["focal_px"]["value"])[1].any()
+
+
+def test_registration_recovers_a_known_rigid_transform():
+    from scipy.spatial.transform import Rotation
+    rng = np.random.default_rng(2)
+    P = rng.normal(size=(500, 3))
+    R = Rotation.from_rotvec([0.3, -1.2, 2.0]).as_matrix()
+    t = np.array([0.4, -2.0, 1.1])
+    R_fit, t_fit = ph.besl_mckay(P, P @ R.T + t)
+    assert np.abs(R_fit - R).max() < 1e-12 and np.abs(t_fit - t).max() < 1e-12
+    assert np.linalg.det(R_fit) == pytest.approx(1.0)
+    # noisy targets: close, not exact
+    R_n, _ = ph.besl_mckay(P, P @ R.T + t + rng.normal(0, 1e-3, P.shape))
+    assert 0 < np.abs(R_n - R).max() < 1e-3
+
+
+def _rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def test_fk_error_decomposition_against_a_direct_computation():
+    Q = _configs(100, seed=3)
+    prm = ph.parameters()
+    fs, tcp = armar3.frames(armar3.load_params())
+    marker = tcp @ np.append(prm["marker_m"], 1.0)
+
+    def direct(q):
+        T = np.eye(4)
+        for F, a in zip(fs, q):
+            T = T @ F @ _rz(a)
+        return (T @ marker)[:3]
+
+    off = np.radians(prm["arm_offsets_deg"])
+    elbow = np.zeros(7)
+    elbow[3] = off[3]
+    d_elbow = np.mean([np.linalg.norm(direct(q + elbow) - direct(q)) for q in Q]) * 1000
+    got = ph.fk_error_decomposition(Q)
+    assert got["elbow_only"] == pytest.approx(d_elbow, rel=1e-9)
+    # all offsets, tolerances and the marker shift: the real arm's own FK
+    real = ph.real_arm()
+    d_all = np.linalg.norm(real.fk(Q) - np.array([direct(q) for q in Q]), axis=1).mean() * 1000
+    assert got["all"] == pytest.approx(d_all, rel=1e-9)
+    # 7 deg at the elbow move the marker by several centimetres
+    assert 20.0 < d_elbow < 60.0
+
+
+def test_determinism_and_sizes(tmp_path, monkeypatch):
+    monkeypatch.setenv("BODYSCHEMA_CACHE", str(tmp_path))
+    small = {"trial_samples": (300, 400, 350)}
+    a, b = ph.simulate(5, **small), ph.simulate(5, **small)
+    for name in ("trial", "time", "Q", "vision", "mocap", "fk"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert [len(a.of(k)) for k in (1, 2, 3)] == [300, 400, 350]
+    assert np.isfinite(a.vision).all()
+    c = ph.simulate(6, **small)
+    assert not np.array_equal(a.Q, c.Q)
+
+
+def test_unknown_parameter_is_refused():
+    with pytest.raises(ValueError, match="unknown physics parameter.*valid: image_px"):
+        ph.parameters({"pixel_nosie_px": 1.0})
