@@ -28,7 +28,7 @@ from .recording import (N_DOF, N_LEARN, Recording, RecordingError, problems_erro
                         read_columns, allow_extra_columns, load_recording, n_learn_of,
                         read_recording_bytes, robot_of)
 from .sensors import SURROGATE, inbuilt_fk, real_arm
-from .simulation import recording_of, simulated
+from .simulation import SURROGATE_PARAM, recording_of, simulated, surrogate_of
 
 QUANTITY, UNIT = "position error", "mm"
 
@@ -70,6 +70,9 @@ def nominal_fk(rec: Recording, robot, p: dict):
     (the nominal ARMAR-IIIb at its FK point, sensors.SURROGATE["fk_point_m"] or the cell's), the
     nominal model `robot` of a recording without fk columns; None for a recording with fk
     columns (its FK is known only where it was recorded)."""
+    if rec.source == "simulated" and surrogate_of(p) == "physics":
+        from . import physics
+        return (f"{armar3.NAME}@physics", physics.nominal_arm().fk, robot.joint_ranges)
     if rec.source == "simulated":
         point = tuple(float(v) for v in p.get("fk_point_m", SURROGATE["fk_point_m"]))
         return (f"{armar3.NAME}@{point}", inbuilt_fk(point).fk, robot.joint_ranges)
@@ -95,7 +98,7 @@ def _prepare(p, rec, seed):
 @measures("measured-noise", "measured-noise-max", "measured-noise-per-coordinate",
           "inbuilt-fk", "joint-range")
 @reads("n_learn", "max_eval", "lwpr_init", "lwpr_init_every", "describe", "overview_samples",
-       "excerpt", "allow_extra_columns", "robot", *SURROGATE)
+       "excerpt", "allow_extra_columns", "robot", SURROGATE_PARAM, *SURROGATE)
 @reads_files(DATA_PATH)
 def trials(cell) -> Data:
     """The data of Tables 7.1-7.6.
@@ -189,11 +192,27 @@ def _channel_data(cell, rec: Recording, channel: str, n_learn: int, cap) -> Data
                 columns={"coord_noise_mm": float(np.abs(diff).mean() * 1000.0), "n_dof": rec.Q.shape[1],
                          "x_over_yz": float(mine[0] / max(mine[1], mine[2])),
                          "source": rec.source})
+    if channel == "fk" and rec.source == "simulated" and surrogate_of(cell.p) == "physics":
+        data.columns.update(_elbow_share(rec))
     if cell.p.get("describe"):
         data.columns.update(coverage(rec, robot_of(cell.p)))
         data.artifacts = {"trials": overview(rec, int(cell.p.get("overview_samples", 8000))),
                           "excerpt": excerpt(rec, **dict(cell.p.get("excerpt", {})))}
     return data
+
+
+def _elbow_share(rec: Recording) -> dict:
+    """The inbuilt FK's mean error (mm) against the ground truth with the elbow encoder's offset
+    removed (the physics surrogate knows it: physics.PARAMETERS["arm_offsets_deg"]), and that
+    error's ratio to the FK's own (thesis l. 2977: the elbow's offset is 'responsible for the
+    majority of the errors')."""
+    from . import physics
+    elbow = np.zeros(rec.Q.shape[1])
+    elbow[3] = np.radians(physics.value("arm_offsets_deg")[3])
+    fixed = physics.nominal_arm().fk(rec.Q + elbow)
+    own = np.linalg.norm(rec.fk - rec.mocap, axis=1).mean() * 1000.0
+    without = np.linalg.norm(fixed - rec.mocap, axis=1).mean() * 1000.0
+    return {"fk_no_elbow_mm": float(without), "fk_no_elbow_ratio": float(without / own)}
 
 
 def coverage(rec: Recording, robot=None) -> dict:
@@ -329,7 +348,7 @@ def joint_recording(path, allow_extra: bool = False, digest: str | None = None,
 
 
 @reads("trial", "start_s", "length_s", "every", "ik_iter", "allow_extra_columns", "robot",
-       *SURROGATE)
+       SURROGATE_PARAM, *SURROGATE)
 @reads_files(DATA_PATH)
 def joint_validation(cell) -> Data:
     """Fig. 7.5: the encoders' readings against joint angles that IK reconstructs from the
@@ -357,7 +376,14 @@ def joint_validation(cell) -> Data:
         return _joint_data(rec.time[sel], rec.Q[sel], Q_ik_all[sel], rec.source)
     trial = int(trial)
     prm = {**SURROGATE, **{k: p[k] for k in SURROGATE if k in p}}
-    rec = simulated(cell.seed, **{k: p[k] for k in SURROGATE if k in p})
+    if surrogate_of(p) == "physics":   # its arm's offsets and marker; its marker noise
+        from . import physics
+        prm = {**prm, "offsets_deg": tuple(physics.value("arm_offsets_deg")),
+               "marker_shift_m": tuple(physics.value("marker_shift_m")),
+               "mocap_noise_m": physics.value("mocap_noise_m")}
+        rec = physics.simulated(cell.seed)
+    else:
+        rec = simulated(cell.seed, **{k: p[k] for k in SURROGATE if k in p})
     sel = excerpt_index(rec, trial, *window)
     Q = rec.Q[sel]
     nominal = robots.load(armar3.NAME, site="wrist_marker")

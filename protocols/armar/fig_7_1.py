@@ -40,7 +40,7 @@ PROTOCOL = TableProtocol(
     own_description=('Every learner of Tables 7.2-7.6 trained on each trial and evaluated on every trial, as in those tables, and the nominal FK; trials {trials}.'),
     data="protocols.armar.data:trials",
     learners=(PLS,),
-    fixed={"robot": "armar3_left_arm", "splits": SPLITS, "lwpr_init_every": INIT_EVERY},
+    fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS, "lwpr_init_every": INIT_EVERY},
     scales={
         "full": Scale({}, variants=matrix_variants(PLS, LWPR, DELTA, DELTA_SHUFFLED, fk=True)
                       + matrix_variants(LWPR, lwpr_init="fk-all")),

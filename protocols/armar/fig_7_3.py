@@ -27,9 +27,12 @@ PROTOCOL = TableProtocol(
     own_description=("The recording's {k} trial(s) ({trials}): (a) the joint angles, trials one after another; (b) the hand (motion capture) with each trial's bounding box. Columns span_pct_T<k>: the trial's angle span in % of the nominal model's joint ranges (mean over joints); box_iou_pct_<ab>: overlap of two trials' hand boxes (intersection over union, %)."),
     data="protocols.armar.data:trials",
     learners=(VISION,),
-    fixed={"robot": "armar3_left_arm", "splits": ("T1", "T2", "T3"), "describe": True},
+    fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": ("T1", "T2", "T3"), "describe": True},
     scales={"full": Scale({}), "quick": Scale({}),
             "smoke": Scale({}, fixed={"max_eval": 2000, "overview_samples": 2000})},
+    calibrated_by_construction=tuple((c, "the calibrated surrogate's trials "
+                                     "(simulation.TRIALS: boxes and drifts) were shaped so that "
+                                     "this holds") for c in ("t1-covers-most", "t2-t3-close")),
     claims=(
         Claim("t1-covers-most", "the trajectories of this trial cover a big part of the "
               "configuration space", "trial 1 spans more than 60 % of each joint's range (mean "

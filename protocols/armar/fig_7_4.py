@@ -26,7 +26,7 @@ PROTOCOL = TableProtocol(
     own_description=("40 s of one trial (its second, or only, one unless --set excerpt names another): x, y and z of the hand from the vision channel, motion capture and the nominal FK; rows: each channel's errors against motion capture over all data (as Table 7.1)."),
     data="protocols.armar.data:trials",
     learners=(VISION, FK),
-    fixed={"robot": "armar3_left_arm", "splits": ("all", "x", "y", "z"), "describe": True,
+    fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": ("all", "x", "y", "z"), "describe": True,
            "excerpt": EXCERPT},
     scales={"full": Scale({}), "quick": Scale({}),
             "smoke": Scale({}, fixed={"max_eval": 2000, "overview_samples": 2000})},

@@ -57,7 +57,7 @@ PROTOCOL = JointProtocol(
     own_description=("The recording's joint angles q1 ... qN against the angles its motion-capture IK reconstructed (columns qik1 ... qikN), over the window of one trial; rows joint_<j>: |IK - recorded| in degrees; columns shift_deg_<j>: the signed median shift."),
     data="protocols.armar.data:joint_validation",
     learners=(OBSERVED_IK,),
-    fixed={"robot": "armar3_left_arm", "splits": tuple(f"joint_{j}" for j in range(1, 8)),
+    fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": tuple(f"joint_{j}" for j in range(1, 8)),
            "trial": 2, "start_s": 0.0, "length_s": 120.0, "every": 6},
     scales={"full": Scale({}), "quick": Scale({}, fixed={"every": 12}),
             "smoke": Scale({}, fixed={"length_s": 20.0, "every": 20, "ik_iter": 10})},

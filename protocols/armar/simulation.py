@@ -22,9 +22,7 @@ import dataclasses
 import functools
 import hashlib
 import json
-import os
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -133,10 +131,21 @@ def simulate(seed: int = 0, **surrogate) -> Recording:
     return Recording(trial, time, Q, vision, raw @ R.T + tr, fk.fk(Q))
 
 
-def cache_dir() -> Path:
-    env = os.environ.get("BODYSCHEMA_CACHE")
-    root = Path(env) if env else Path(__file__).resolve().parents[2] / ".cache"
-    return root / "armar"
+from .physics import cache_dir  # noqa: E402  (re-exported: one cache folder for both)
+
+SURROGATES = ("physics", "calibrated")
+SURROGATE_PARAM = "surrogate"  # the cell parameter choosing one (default physics)
+
+
+def surrogate_of(p: dict) -> str:
+    """The surrogate a cell names (`--set surrogate=physics|calibrated`), else UsageError naming
+    the choices."""
+    from suite.protocol import UsageError
+
+    name = str(p.get(SURROGATE_PARAM, "physics"))
+    if name not in SURROGATES:
+        raise UsageError(f"surrogate must be one of {', '.join(SURROGATES)}, got {name!r}")
+    return name
 
 
 def _key(seed: int, prm: dict) -> str:
@@ -176,11 +185,15 @@ def simulated(seed: int = 0, **surrogate) -> Recording:
 def recording_of(p: dict, seed: int = 0, digest: str | None = None) -> Recording:
     """The recording a cell's parameters name: `data_path` (whose contents must have the SHA-256
     `digest` when given: `Cell.file_digest`), read with the nominal model `robot` names
-    (`recording.robot_of`), else the surrogate (its parameters may be
-    overridden by cell parameters of the same names)."""
+    (`recording.robot_of`), else the surrogate the cell parameter `surrogate` names: "physics"
+    (the default, `physics`) or "calibrated" (this module's, whose parameters may be overridden
+    by cell parameters of the same names)."""
     if p.get("data_path"):
         return check_recording(p["data_path"], n_learn_of(p), robot=robot_of(p),
                                allow_extra=allow_extra_columns(p), digest=digest)
+    if surrogate_of(p) == "physics":
+        from . import physics
+        return physics.simulated(seed)
     return simulated(seed, **{k: p[k] for k in SURROGATE if k in p})
 
 

@@ -69,6 +69,13 @@ def _claims(learner, reading, note):
                                                      {"where": {"learner": FK}}, agg="max",
                                                      factor=1.1), scope="run",
               reading=reading, note=note),
+        Claim("t1-at-least-4cm", "When learning from T_L^1, the errors over the evaluation "
+              "sets are approximately equal with an acceptable mean precision of 4-5 cm",
+              "trained on T_L^1: the smallest mean error of the three test sets at least 40 mm "
+              "(the thesis's 4-5 cm as a lower bound; the upper is t1-even-4-5cm's)",
+              claims.level(None, where={"learner": learner, "train_trial": 1}, agg="min",
+                           stat="mean", above=40.0), scope="run", reading=reading, note=note,
+              threshold_source="thesis"),
     )
 
 
@@ -88,7 +95,7 @@ PROTOCOL = TableProtocol(
     own_description=("KBM by PLS-1 learning the hand position (vision) from the joint angles of the first n_learn samples of trial k (T_L^k), evaluated against the ground truth on the rest of trial k (T_E^k) and on the whole of every other trial; trials {trials}. e_max as in the thesis's Table 7.2: the largest per-coordinate mean |vision - ground truth| of the training data (primary) or each coordinate's own (variant). The nominal FK's errors as a reference column."),
     data="protocols.armar.data:trials",
     learners=(PLS, PLS_PER_COORDINATE),
-    fixed={"robot": "armar3_left_arm", "splits": SPLITS},
+    fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS},
     scales=matrix_scales(PLS, PLS_PER_COORDINATE, fk=True),
     claims=(*_claims(PLS, "primary", ""), *_claims(PLS_PER_COORDINATE, VARIANT, NOTE)),
     figure=figure,

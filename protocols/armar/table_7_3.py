@@ -4,8 +4,8 @@ from suite import claims
 from suite.protocol import Claim
 
 from .figures import matrix_bars
-from .tables import TableProtocol, matrix_scales, table_summary
-from .thesis import LABELS, LWPR, PLS
+from .tables import TableProtocol, counts_near_thesis, matrix_scales, table_summary
+from .thesis import LABELS, LWPR, PLS, THESIS
 
 SPLITS = ("T1", "T2", "T3")
 
@@ -37,7 +37,7 @@ PROTOCOL = TableProtocol(
     own_description=("LWPR (the reference library's rules, inputs and outputs normalized by their variation in the training data) learning the hand position (vision) from T_L^k, evaluated against the ground truth as Table 7.2; trials {trials}. A 'miss' is a query no trustworthy receptive field answers; errors are over the answered queries. PLS-1 runs beside it. Column n_rfs: receptive fields per output; miss_pct_<split>: misses in %."),
     data="protocols.armar.data:trials",
     learners=(LWPR,),
-    fixed={"robot": "armar3_left_arm", "splits": SPLITS},
+    fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS},
     scales=matrix_scales(LWPR, PLS),
     claims=(
         Claim("misses-within-trial", "independently of the training set T_L^i, the number of "
@@ -50,6 +50,11 @@ PROTOCOL = TableProtocol(
               "first trial (a miss rate up to 78%)", "trained on T_L^2 and on T_L^3: misses on "
               "trial 1 above 50 %", claims.all_of(misses("T1", 2, above=50.0),
                                                   misses("T1", 3, above=50.0)), scope="run"),
+        Claim("rfs-like-thesis", "Table 7.3, row '# RFs': 329, 138 and 44 receptive fields "
+              "trained on T_L^1, T_L^2, T_L^3", "LWPR's receptive fields per output within a "
+              "factor 2 of the thesis's, for every training trial",
+              counts_near_thesis(LWPR, THESIS["7.3"]["rfs"]), scope="run",
+              threshold_source="chosen-before-running"),
         Claim("worse-than-pls", "Even when a prediction is possible, the errors are "
               "significantly higher compared to the results of learning with the KBM.",
               "mean error over the nine cells (answered queries) above PLS-1's",

@@ -4,8 +4,8 @@ from suite import claims
 from suite.protocol import Claim
 
 from .figures import matrix_bars
-from .tables import TableProtocol, matrix_scales, table_summary
-from .thesis import DELTA, DELTA_REPEATS, FK, LABELS, PLS
+from .tables import TableProtocol, fk_near_thesis, matrix_scales, table_summary
+from .thesis import DELTA, DELTA_REPEATS, FK, LABELS, PLS, THESIS
 
 SPLITS = ("T1", "T2", "T3")
 
@@ -30,9 +30,13 @@ PROTOCOL = TableProtocol(
     own_description=("The nominal FK becomes a KBM (LLMS fitted over the model's joint box); the δ-rule then learns the vision of T_L^k in the recorded order, as the thesis's Table 7.4; evaluated as Table 7.2; trials {trials}. The nominal FK's own errors are the FK column; PLS-1 runs beside it."),
     data="protocols.armar.data:trials",
     learners=(DELTA,),
-    fixed={"robot": "armar3_left_arm", "splits": SPLITS},
+    fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS},
     scales=matrix_scales(DELTA, PLS, fk=True),
     claims=(
+        Claim("fk-column", "Table 7.4, column FK: the inbuilt FK's mean error 179.6, 191.5 and "
+              "200.4 mm on trials 1, 2, 3", "the inbuilt FK's mean error on each trial within "
+              "25 % of the thesis's", fk_near_thesis(FK, THESIS["7.4"]["fk"]), scope="run",
+              threshold_source="chosen-before-running"),
         Claim("better-than-pls", "Compared to Table 7.2, the initialized incremental learning "
               "clearly outperforms the batch learning due to its greater embedded prior "
               "knowledge.", "mean error over the nine cells at most 0.9 x PLS-1's",

@@ -29,7 +29,7 @@ PROTOCOL = TableProtocol(
     own_description=("As Table 7.4 on this recording, each presentation of T_L^k in a new random order; the recorded order runs beside it; trials {trials}. Column noise: the training data's vision error."),
     data="protocols.armar.data:trials",
     learners=(DELTA_SHUFFLED,),
-    fixed={"robot": "armar3_left_arm", "splits": SPLITS},
+    fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS},
     scales=matrix_scales(DELTA_SHUFFLED, DELTA, fk=True),
     claims=(
         Claim("better-than-recorded-order", "successive observations differ significantly which "

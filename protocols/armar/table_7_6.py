@@ -4,8 +4,8 @@ from suite import claims
 from suite.protocol import Claim
 
 from .figures import matrix_bars
-from .tables import TableProtocol, matrix_scales, table_summary
-from .thesis import FK, LABELS, LWPR
+from .tables import TableProtocol, counts_near_thesis, matrix_scales, table_summary
+from .thesis import FK, LABELS, LWPR, THESIS
 
 SPLITS = ("train", "T1", "T2", "T3")
 EVAL = ("T1", "T2", "T3")
@@ -32,7 +32,7 @@ PROTOCOL = TableProtocol(
     own_description=("LWPR first learns the nominal FK's predictions at the joint configurations of all trials, then the vision of T_L^k in shuffled passes, as the thesis's Table 7.6; evaluated on T_L^k itself ('train') and as Table 7.2; trials {trials}. Errors over answered queries; columns n_rfs, miss_pct_<split>."),
     data="protocols.armar.data:trials",
     learners=(LWPR,),
-    fixed={"robot": "armar3_left_arm", "splits": SPLITS, "lwpr_init": "fk-all",
+    fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS, "lwpr_init": "fk-all",
            "lwpr_init_every": INIT_EVERY},
     scales=matrix_scales(LWPR, fk=True, quick={"lwpr_init_every": 8},
                          smoke={"lwpr_init_every": 64}),
@@ -56,6 +56,11 @@ PROTOCOL = TableProtocol(
               "inbuilt FK's there", claims.cell_ratio({"split": EVAL, "where": {"learner": LWPR}},
                                                      {"split": EVAL, "where": {"learner": FK}},
                                                      test="above", factor=0.5), scope="run"),
+        Claim("rfs-like-thesis", "Table 7.6, row '# RFs': 2,306, 2,239 and 2,143 receptive "
+              "fields trained on T_L^1, T_L^2, T_L^3", "LWPR's receptive fields per output "
+              "within a factor 2 of the thesis's, for every training trial",
+              counts_near_thesis(LWPR, THESIS["7.6"]["rfs"]), scope="run",
+              threshold_source="chosen-before-running"),
     ),
     figure=figure,
     summary=table_summary((LWPR, "7.6", {"misses": True, "fk": FK,

@@ -40,6 +40,10 @@ class TableProtocol(Protocol):
 
     own_title: str = ""
     own_description: str = ""
+    # claims that hold by construction on the calibrated surrogate (`--set
+    # surrogate=calibrated`): {claim id: reason}; on a table of that variant, `for_table` marks
+    # them `by_construction`
+    calibrated_by_construction: tuple = ()
 
     def cells(self, scale: str = "full", seed: int = 0, learners=None, overrides=None):
         out = super().cells(scale, seed, learners, overrides)
@@ -73,7 +77,7 @@ class TableProtocol(Protocol):
     def for_table(self, table) -> Protocol:
         own = recorded(table)
         if own is None:
-            return self
+            return self._on_variant(table)
         fmt = {"arm": own.arm, "trials": ", ".join(map(str, own.labels)), "k": len(own.labels)}
         title = (self.own_title or self.title.replace("ARMAR-IIIb", "{arm}")).format(**fmt)
         description = (self.own_description or "{arm}, trials {trials}.").format(**fmt)
@@ -83,6 +87,50 @@ class TableProtocol(Protocol):
         figure = None if self.figure is None else _titled(self.figure, f"{self.id}: {title}")
         return dataclasses.replace(self, title=title, description=description, claims=claims,
                                    figure=figure)
+
+
+    def _on_variant(self, table) -> Protocol:
+        """This protocol, the claims that hold by construction on the calibrated surrogate
+        marked so when `table` was measured on it."""
+        if "surrogate" not in table or not (table["surrogate"] == "calibrated").any():
+            return self
+        why = dict(self.calibrated_by_construction)
+        claims = tuple(dataclasses.replace(c, by_construction=why[c.id]) if c.id in why else c
+                       for c in self.claims)
+        return dataclasses.replace(self, claims=claims)
+
+
+def counts_near_thesis(learner: str, thesis: list, factor: float = 2.0):
+    """A check: the receptive fields per output (`n_rfs`) of `learner` trained on each trial
+    within `factor` of the thesis's counts (its Table 7.3 / 7.6, row '# RFs')."""
+    def check(rows, protocol):
+        got = {}
+        for k, want in zip((1, 2, 3), thesis):
+            r = rows[(rows["learner"] == learner) & (rows["status"] == "ok")]
+            r = r[label_text(r["train_trial"]) == str(k)] if "train_trial" in r else r.iloc[:0]
+            if r.empty or "n_rfs" not in r or r["n_rfs"].isna().all():
+                return ClaimResult(None, None, f"no n_rfs of {learner} trained on T_L^{k}")
+            got[f"T_L^{k}"] = float(r["n_rfs"].mean())
+        ok = all(w / factor <= v <= w * factor for v, w in zip(got.values(), thesis))
+        return ClaimResult({"n_rfs": got, "thesis": list(thesis)}, bool(ok))
+    return check
+
+
+def fk_near_thesis(fk: str, thesis: dict, stat: str = "mean", rel: float = 0.25):
+    """A check: the inbuilt FK's `stat` on each trial within `rel` of the thesis's (Table 7.4's
+    FK column)."""
+    def check(rows, protocol):
+        r = rows[(rows["learner"] == fk) & (rows["status"] == "ok")]
+        got = {}
+        for split, want in thesis.items():
+            v = r[r["split"] == split][stat]
+            if v.empty:
+                return ClaimResult(None, None, f"no rows of {fk} on split {split}")
+            got[split] = float(v.mean())
+        ok = all(abs(got[s] - thesis[s][stat]) <= rel * thesis[s][stat] for s in thesis)
+        return ClaimResult({f"fk_{stat}": got, "thesis": {s: thesis[s][stat] for s in thesis}},
+                           bool(ok))
+    return check
 
 
 @dataclass(frozen=True)
@@ -328,11 +376,17 @@ def sensor_markdown(table, protocol=None) -> str:
             continue
         lines.append(f"| {label} | " + " | ".join(_cell(float(r[s].mean()), th[key][s])
                                                    for s in STATS5) + " |")
-    if own is None:
-        lines += ["", "These are the surrogate's calibration targets (its free parameters, "
-                  "`protocols.armar.sensors.SURROGATE`, were chosen to match them), not claims. "
-                  "Axes are those of the model's torso frame (Simox: x to the robot's right, "
-                  "y forward, z up)."]
+    calibrated = "surrogate" in table and (table["surrogate"] == "calibrated").any()
+    if own is None and calibrated:
+        lines += ["", "Surrogate `calibrated`: these are its calibration targets (its free "
+                  "parameters, `protocols.armar.sensors.SURROGATE`, were chosen to match them), "
+                  "not claims. Axes are those of the model's torso frame (Simox: x to the "
+                  "robot's right, y forward, z up)."]
+    elif own is None:
+        lines += ["", "Surrogate `physics`: a prediction from the sensors' physics "
+                  "(`protocols.armar.physics.PARAMETERS`, each with its source; none fitted to "
+                  "Tables 7.1-7.6), beside the thesis's numbers. Axes are those of the model's "
+                  "torso frame (Simox: x to the robot's right, y forward, z up)."]
     else:
         lines += ["", f"Measured on the recording {', '.join(own.sources)} (nominal model "
                   f"{own.robot}, trials {', '.join(map(str, own.labels))}). Axes are those of "
