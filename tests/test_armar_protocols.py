@@ -148,7 +148,8 @@ def test_measured_noise_fills_pooled_and_per_coordinate_e_max(rec):
 
 
 @pytest.mark.parametrize("module, followed", [
-    ("sensors", True), ("recording", True), ("simulation", True), ("adapters", True),
+    ("sensors", True), ("physics", True), ("recording", True), ("simulation", True),
+    ("adapters", True),
     ("data", True), ("figures", False), ("scene", False)])
 def test_a_cells_key_follows_the_study_code_it_runs(module, followed, monkeypatch):
     # the cache keys a cell on the source its data function and learner import, followed into

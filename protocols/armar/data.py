@@ -98,7 +98,7 @@ def _prepare(p, rec, seed):
 @measures("measured-noise", "measured-noise-max", "measured-noise-per-coordinate",
           "inbuilt-fk", "joint-range")
 @reads("n_learn", "max_eval", "lwpr_init", "lwpr_init_every", "describe", "overview_samples",
-       "excerpt", "allow_extra_columns", "robot", SURROGATE_PARAM, *SURROGATE)
+       "excerpt", "allow_extra_columns", "robot", "surrogate", *SURROGATE)
 @reads_files(DATA_PATH)
 def trials(cell) -> Data:
     """The data of Tables 7.1-7.6.

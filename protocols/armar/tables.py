@@ -47,6 +47,9 @@ class TableProtocol(Protocol):
 
     def cells(self, scale: str = "full", seed: int = 0, learners=None, overrides=None):
         out = super().cells(scale, seed, learners, overrides)
+        from .simulation import surrogate_of
+        for c in out:        # a surrogate that is not one stops the run before any cell
+            surrogate_of(c.p)
         if learners:
             out = _with_references(out, super().cells(scale, seed, None, overrides))
         reads = {(c.p["data_path"], n_learn_of(c.p), allow_extra_columns(c.p),
