@@ -313,12 +313,13 @@ def cmd_view(args) -> int:
 
 def cmd_report(args) -> int:
     from .. import io
-    from . import report
+    from . import html_report, report
 
     out = _folder(args)
     io.write_text(out / "REPRODUCTION.md", report.reproduction_report(out))
     io.write_text(out / "GALLERY.md", report.gallery(out))
-    print(f"wrote {out / 'REPRODUCTION.md'} and {out / 'GALLERY.md'}")
+    io.write_text(out / "index.html", html_report.html_report(out))
+    print(f"wrote {out / 'REPRODUCTION.md'}, {out / 'GALLERY.md'} and {out / 'index.html'}")
     return 0
 
 
@@ -390,7 +391,8 @@ def parser() -> argparse.ArgumentParser:
     cache.add_argument("action", choices=("info", "clear"))
     cache.add_argument("protocol", nargs="?", help="only this protocol's cells")
     cache.set_defaults(fn=cmd_cache)
-    rep = sub.add_parser("report", help="write REPRODUCTION.md: every protocol's claims and verdicts")
+    rep = sub.add_parser("report", help="write REPRODUCTION.md, GALLERY.md and index.html: every "
+                         "protocol's figures, claims and verdicts")
     rep.add_argument("--scale", default="full", choices=SCALES)
     rep.add_argument("--out")
     rep.set_defaults(fn=cmd_report)
