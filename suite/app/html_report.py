@@ -140,7 +140,7 @@ def _claims_rows(claims, names: _Names) -> tuple[list[str], list[str]]:
                          f'<div class="measured">{names.value(c.get("measured"))}</div>{note}</td>')
         learner_cell = (names.text(learner) if learner != "all" else "all")
         out.append(
-            f'<tr class="claim" data-verdicts="{html.escape(" ".join(verdicts))}">'
+            f'<tr class="claim" data-verdicts="{html.escape("|".join(verdicts))}">'
             f'<td><b>{html.escape(cid)}</b><div class="thesis">{html.escape(first.get("thesis", ""))}'
             f'</div><div class="criterion">{criterion}</div>'
             + (f'<div class="fixed">cannot fail, {html.escape(fixed)}</div>' if fixed else "")
@@ -180,7 +180,7 @@ def _section(pid: str, proto, out_dir: Path) -> tuple[str, str, set]:
     counts = counts_text(claims) if claims else "–"
     section = f"""
 <section class="protocol" id="{html.escape(pid)}" data-chapter="{html.escape(chapter)}"
- data-verdicts="{html.escape(' '.join(sorted(verdicts)))}">
+ data-verdicts="{html.escape('|'.join(sorted(verdicts)))}">
 <h2>{html.escape(pid)}: {html.escape(proto.title)}</h2>
 <p class="ref">{html.escape(proto.thesis_ref)} · scale <code>{html.escape(scale)}</code> ·
 claims reproduced <b>{html.escape(counts)}</b> ·
@@ -191,7 +191,7 @@ claims reproduced <b>{html.escape(counts)}</b> ·
 <p class="recording">Recording: {recording}; view it with <code>{html.escape(_view_command(pid, out_dir))}</code></p>
 </section>"""
     row = (f'<tr class="index" data-chapter="{html.escape(chapter)}" '
-           f'data-verdicts="{html.escape(" ".join(sorted(verdicts)))}"><td><a href="#{html.escape(pid)}">'
+           f'data-verdicts="{html.escape("|".join(sorted(verdicts)))}"><td><a href="#{html.escape(pid)}">'
            f"{html.escape(pid)}</a></td><td>{html.escape(proto.thesis_ref)}</td><td>{html.escape(scale)}"
            f"</td><td>{html.escape(counts)}</td></tr>")
     return section, row, {chapter}
@@ -224,7 +224,7 @@ SCRIPT = """
     document.querySelectorAll('section.protocol').forEach(function(sec){
       var rows = sec.querySelectorAll('tr.claim'), any = rows.length === 0;
       rows.forEach(function(tr){
-        var ok = tr.dataset.verdicts.split(' ').some(function(v){return verdicts.indexOf(v) >= 0;});
+        var ok = tr.dataset.verdicts.split('|').some(function(v){return verdicts.indexOf(v) >= 0;});
         tr.classList.toggle('hidden', !ok);
         if (ok) any = true;
       });
