@@ -607,7 +607,7 @@ def _write_outputs(plan: Plan, done, artifacts, table, failed, skipped, cached, 
         from . import recording
         try:
             with io.atomic_path(out / "recording.rrd") as tmp:
-                recording.record(tmp, protocol, cells, artifacts, table)
+                recording.record(tmp, protocol, cells, artifacts, table, claims)
         except Exception as exc:
             errors.append(f"recording: {type(exc).__name__}: {exc}")
 

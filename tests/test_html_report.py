@@ -14,7 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from suite.app.html_report import chapter_of, display_names, html_report, rounded
+from suite.app.html_report import chapter_of, html_report, rounded
+from suite.names import display_names
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"

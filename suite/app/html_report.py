@@ -14,45 +14,16 @@ from pathlib import Path
 
 import protocols
 
+from ..names import display_names
 from ..outputs import VERDICTS, cannot_fail, counts_text, verdict_of
 
 SIGNIFICANT = 3     # digits a measured value is shown with
-LONGEST_NAME = 40   # a display name longer than this is cut, the full spec stays in its tooltip
 
 
 def chapter_of(thesis_ref: str) -> str:
     """'6' for 'Fig. 6.3a, section 6.1.2', 'beyond the thesis' for the comparisons."""
     m = re.match(r"\s*(?:Fig\.|Table)\s*(\d+)\.", thesis_ref)
     return m.group(1) if m else "beyond the thesis"
-
-
-def _spec_parts(spec: str):
-    from learners import LearnerError, parse_spec
-    try:
-        parsed = parse_spec(spec)
-    except (LearnerError, ValueError):
-        return spec, {}
-    return parsed.name, {k: str(v) for k, v in parsed.params.items()}
-
-
-def display_names(specs) -> dict[str, str]:
-    """Each learner spec's short name among `specs`: the learner's name, with only the
-    parameters that tell it from another spec of the same learner ('kbm-delta (learning_rate=
-    0.3)'); cut at LONGEST_NAME characters."""
-    specs = list(dict.fromkeys(s for s in specs if s))
-    parts = {s: _spec_parts(s) for s in specs}
-    by_name: dict[str, list[str]] = {}
-    for s, (name, _) in parts.items():
-        by_name.setdefault(name, []).append(s)
-    out = {}
-    for name, group in by_name.items():
-        keys = list(dict.fromkeys(k for s in group for k in parts[s][1]))
-        differ = [k for k in keys if len({parts[s][1].get(k) for s in group}) > 1]
-        for s in group:
-            shown = ", ".join(f"{k}={parts[s][1][k]}" for k in differ if k in parts[s][1])
-            text = f"{name} ({shown})" if shown else name
-            out[s] = text if len(text) <= LONGEST_NAME else text[:LONGEST_NAME - 1] + "…"
-    return out
 
 
 def rounded(v) -> str:

@@ -14,6 +14,9 @@ Entity tree of the generic scenes (mirrors the scene):
   curves/<split>/<learner>[/<cond>]/{mean,median}        learning curves in the table's unit
                                                          (timeline `samples`)
   curves/noise[/<cond>]                                  the measured sensor noise (`samples`)
+At most MAX_SHOWN test points per split and cell are drawn (evenly spaced), so the 3-D scene stays
+readable; the curves carry each learner's display name (`suite.names`); the layout the viewer
+opens on is logged with the recording (`layout.blueprint`).
 `<cond>` names the grid parameters other than n_train (e.g. `noise_deg_2.0`) when they vary;
 learner specs and conditions are made path-safe (`kbm-pls:e_max=0.038` -> `kbm-pls_e_max_0.038`).
 """
@@ -27,7 +30,10 @@ import numpy as np
 import rerun as rr
 
 from ..loading import load_callable
-from ..table import ok_rows
+from ..names import display_names
+from ..table import ok_rows, unit_of
+
+MAX_SHOWN = 300     # test points drawn per split and cell
 
 
 def read_entities(path: str | Path) -> set[str]:
@@ -53,13 +59,34 @@ def cond_path(params: dict, keys) -> str:
     return "".join(f"/{slug(f'{k}={params[k]}')}" for k in keys if k in params)
 
 
-def open_stream(path, protocol) -> rr.RecordingStream:
+def description(protocol, claims=()) -> str:
+    """The text panel: the protocol, then each claim's verdict per reading and learner."""
+    text = (f"# {protocol.id}: {protocol.title}\n\n{protocol.description}\n\n"
+            f"Thesis: {protocol.thesis_ref}\n")
+    if claims:
+        names = display_names([c.get("learner", "") for c in claims])
+        text += "\n## Claims\n\n"
+        for c in claims:
+            verdict = c.get("verdict") or {True: "holds", False: "does not"}.get(
+                c.get("reproduced"), "not evaluable")
+            reading = c.get("reading", "primary")
+            learner = names.get(c.get("learner"), c.get("learner"))
+            text += (f"- **{verdict}**: {c['id']}" + (f" ({reading})" if reading != "primary" else "")
+                     + (f", {learner}" if learner and learner != "all" else "") + "\n")
+    return text
+
+
+def open_stream(path, protocol, claims=()) -> rr.RecordingStream:
     rec = rr.RecordingStream("bodyschema", recording_id=f"{protocol.id}")
     rec.save(str(path))
-    rec.log("description", rr.TextDocument(f"# {protocol.id}: {protocol.title}\n\n"
-                                           f"{protocol.description}\n\nThesis: {protocol.thesis_ref}",
+    rec.log("description", rr.TextDocument(description(protocol, claims),
                                            media_type=rr.MediaType.MARKDOWN), static=True)
     return rec
+
+
+def shown(n: int) -> np.ndarray:
+    """Indices of the test points drawn: all up to MAX_SHOWN, else MAX_SHOWN evenly spaced."""
+    return np.arange(n) if n <= MAX_SHOWN else np.linspace(0, n - 1, MAX_SHOWN).astype(int)
 
 
 def _quat_xyzw(mat: np.ndarray) -> np.ndarray:
@@ -191,16 +218,18 @@ def draw_points(rec, protocol, cells, artifacts) -> None:
             a = art.get(split)
             if not a or not _is_points(a["truth"]):
                 continue
+            pick = shown(len(a["truth"]))
+            truth, pred, err = a["truth"][pick], a["pred"][pick], a["err"][pick]
             if split not in truth_logged:
                 rec.log(f"world/test/{split}/truth",
-                        rr.Points3D(a["truth"], radii=0.005, colors=[[220, 220, 220]]), static=True)
+                        rr.Points3D(truth, radii=0.005, colors=[[220, 220, 220]]), static=True)
                 truth_logged.add(split)
-            finite = np.isfinite(a["pred"]).all(axis=1)
-            colors = error_colors(a["err"][finite], float(np.percentile(a["err"][finite], 95))
+            finite = np.isfinite(pred).all(axis=1)
+            colors = error_colors(err[finite], float(np.percentile(err[finite], 95))
                                   if finite.any() else 1.0)
             base = f"world/test/{split}/{slug(cell.learner)}{cond}"
-            rec.log(f"{base}/pred", rr.Points3D(a["pred"][finite], radii=0.005, colors=colors))
-            strips = np.stack([a["truth"][finite], a["pred"][finite]], axis=1)
+            rec.log(f"{base}/pred", rr.Points3D(pred[finite], radii=0.005, colors=colors))
+            strips = np.stack([truth[finite], pred[finite]], axis=1)
             rec.log(f"{base}/error", rr.LineStrips3D(strips, colors=colors, radii=0.0015))
 
 
@@ -228,27 +257,47 @@ def draw_curves(rec, protocol, cells, table) -> None:
     keys = [k for k in varying(cells) if k in ok and k != "learner"]
     means = ok.groupby(["learner", "split", "n_train", *keys])[["mean", "median", "noise"]] \
         .mean().reset_index()
+    names = display_names(means["learner"].unique())
+    named = set()
     for r in means.to_dict("records"):
         cond = cond_path(r, keys)
+        label = names.get(r["learner"], r["learner"]) + "".join(
+            f", {k}={r[k]}" for k in keys if k in r)
         rec.set_time("samples", sequence=int(r["n_train"]))
         for stat in ("mean", "median"):
             if np.isfinite(r[stat]):
-                rec.log(f"curves/{r['split']}/{slug(r['learner'])}{cond}/{stat}",
-                        rr.Scalars(r[stat]))
+                path = f"curves/{r['split']}/{slug(r['learner'])}{cond}/{stat}"
+                if path not in named:
+                    rec.log(path, rr.SeriesLines(names=f"{label} {stat}",
+                                                 widths=2.0 if stat == "mean" else 1.0),
+                            static=True)
+                    named.add(path)
+                rec.log(path, rr.Scalars(r[stat]))
         if np.isfinite(r["noise"]):
+            if f"curves/noise{cond}" not in named:
+                rec.log(f"curves/noise{cond}", rr.SeriesLines(
+                    names="sensor noise" + "".join(f", {k}={r[k]}" for k in keys if k in r),
+                    colors=[[128, 128, 128]]), static=True)
+                named.add(f"curves/noise{cond}")
             rec.log(f"curves/noise{cond}", rr.Scalars(r["noise"]))
     rec.reset_time()
 
 
-def record(path, protocol, cells, artifacts, table) -> None:
+def record(path, protocol, cells, artifacts, table, claims=()) -> None:
     """The recording of a run: the generic scenes, then the protocol's own drawers
-    (`module:function(rec, protocol, cells, artifacts, table)`)."""
-    rec = open_stream(path, protocol)
+    (`module:function(rec, protocol, cells, artifacts, table)`), then the layout of what was
+    logged, the claims' verdicts in its text panel."""
+    from .layout import Tracked, blueprint
+
+    stream = open_stream(path, protocol, claims)
+    rec = Tracked(stream)
     draw_robot(rec, protocol, cells, artifacts)
     draw_points(rec, protocol, cells, artifacts)
     draw_nets(rec, protocol, cells, artifacts)
     draw_curves(rec, protocol, cells, table)
     for drawer in protocol.drawers:
         load_callable(drawer)(rec, protocol, cells, artifacts, table)
-    rec.flush()
-    rec.disconnect()
+    ok = ok_rows(table)
+    stream.send_blueprint(blueprint(rec.paths, protocol, unit_of(ok) if not ok.empty else ""))
+    stream.flush()
+    stream.disconnect()

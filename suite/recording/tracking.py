@@ -16,6 +16,7 @@ import rerun as rr
 from robots.puma import load_params
 
 from ..data.dynamics import figure_eight, tool_robot
+from ..names import display_names
 from . import log_robot, slug
 
 
@@ -42,8 +43,15 @@ def draw(rec, protocol, cells, artifacts, table) -> None:
         rec.log("world/tool/trace", rr.LineStrips3D([reached[:i + 1]], radii=0.004,
                                                     colors=[[230, 190, 30]]))
         for j in range(art["measured"].shape[1]):
+            if i == 0:
+                rec.log(f"torques/joint_{j + 1}/measured", rr.SeriesLines(
+                    names="measured", colors=[[40, 40, 40]], widths=2.0), static=True)
             rec.log(f"torques/joint_{j + 1}/measured", rr.Scalars(float(art["measured"][i, j])))
+    names = display_names([c.learner for c in recorded])
     for cell in recorded:
+        for j in range(artifacts[cell.index]["trace_pred"].shape[1]):
+            rec.log(f"torques/joint_{j + 1}/predicted/{slug(cell.learner)}", rr.SeriesLines(
+                names=f"predicted, {names.get(cell.learner, cell.learner)}"), static=True)
         a = artifacts[cell.index]
         for i in range(len(a["t"])):
             rec.set_time("time", duration=float(a["t"][i]))

@@ -1,0 +1,56 @@
+"""The layout logged with every recording (`suite.recording.layout`): read back from the .rrd
+with Rerun's own reader, it names one time-series panel per test split, one torque panel per
+joint for the dynamic protocols, the 3-D scene and the text panel with the verdicts."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import rerun as rr
+
+from suite.app.cli import main
+from suite.recording import MAX_SHOWN, shown
+from suite.recording.layout import read_views
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("out")
+    mp = pytest.MonkeyPatch()
+    mp.setenv("BODYSCHEMA_CACHE", str(tmp_path_factory.mktemp("cache")))
+    for pid in ("fig-6.3a", "fig-6.10"):
+        assert main(["run", pid, "--scale", "smoke", "--jobs", "1", "--out", str(out),
+                     "--quiet"]) == 0
+    mp.undo()
+    return out
+
+
+def _text(path) -> str:
+    reader = rr.chunk.RrdReader(str(path))
+    for chunk in reader.stream().to_chunks():
+        if str(chunk.entity_path) == "/description":
+            return chunk.to_record_batch().column("TextDocument:text").to_pylist()[0][0]
+    raise AssertionError("no description")
+
+
+def test_kinematic_layout(runs):
+    views = read_views(runs / "fig-6.3a" / "recording.rrd")
+    assert sorted(v[2] for v in views) == ["curves/extra", "curves/intra", "description", "world"]
+    assert ("TimeSeries", "error on intra (mm)", "curves/intra") in views
+    assert ("3D", "robot, test truths, predictions", "world") in views
+    text = _text(runs / "fig-6.3a" / "recording.rrd")
+    assert "## Claims" in text and "- **holds**: peak-at-3^6" in text
+
+
+def test_dynamic_layout_has_one_torque_panel_per_joint(runs):
+    views = read_views(runs / "fig-6.10" / "recording.rrd")
+    torques = sorted(v[2] for v in views if v[2].startswith("torques/"))
+    assert torques == [f"torques/joint_{j}" for j in range(1, 5)]
+    assert all(v[0] == "TimeSeries" for v in views if v[2].startswith("torques/"))
+    assert "fig-6.10: description, verdicts" in {v[1] for v in views}
+
+
+def test_points_subsampled():
+    assert len(shown(10)) == 10 and list(shown(3)) == [0, 1, 2]
+    idx = shown(10_000)
+    assert len(idx) == MAX_SHOWN and idx[0] == 0 and idx[-1] == 9_999
+    assert np.all(np.diff(idx) > 0)
