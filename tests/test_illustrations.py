@@ -142,7 +142,8 @@ def test_web_viewer_command_and_url(tmp_path):
     rrd = tmp_path / "recording.rrd"
     rrd.write_bytes(b"")
     cmd = viewer.web_command(rrd, 9191, 9877)
-    assert cmd[1:] == ["--serve-web", "--web-viewer-port", "9191", "--port", "9877", str(rrd)]
+    assert cmd[1:] == ["--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", "9191",
+                       "--port", "9877", str(rrd)]
     assert viewer.web_url(9191, 9877) == \
         "http://127.0.0.1:9191/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A9877%2Fproxy"
     assert viewer.serve_web(rrd, 9191, 9877, print_only=True) == 0

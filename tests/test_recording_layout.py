@@ -54,3 +54,23 @@ def test_points_subsampled():
     idx = shown(10_000)
     assert len(idx) == MAX_SHOWN and idx[0] == 0 and idx[-1] == 9_999
     assert np.all(np.diff(idx) > 0)
+
+
+def test_view_port_checked_free_and_bound_to_localhost(runs, capsys):
+    import socket
+
+    from suite.app import viewer
+
+    web, grpc = viewer.free_port(), viewer.free_port()
+    assert main(["view", "fig-6.3a", "--out", str(runs), "--web", "--print-only",
+                 "--port", str(web), "--grpc-port", str(grpc)]) == 0
+    out = capsys.readouterr().out
+    assert f"http://127.0.0.1:{web}/" in out and "--bind 127.0.0.1" in out
+    with socket.socket() as held:   # another server on the port: refused before any URL
+        held.bind(("127.0.0.1", web))
+        held.listen()
+        assert main(["view", "fig-6.3a", "--out", str(runs), "--web", "--print-only",
+                     "--port", str(web), "--grpc-port", str(grpc)]) == 2
+        captured = capsys.readouterr()
+        assert "http://" not in captured.out
+        assert f"port {web} on 127.0.0.1 is in use" in captured.err and "--port " in captured.err

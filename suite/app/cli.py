@@ -307,7 +307,11 @@ def cmd_view(args) -> int:
                          f"`{_run_command(proto.id, args.scale, out)}`")
     from . import viewer
     if args.web:
-        return viewer.serve_web(rrd, print_only=args.print_only)
+        try:
+            return viewer.serve_web(rrd, args.port, args.grpc_port, print_only=args.print_only,
+                                    host=args.host)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
     return viewer.open_native(rrd, print_only=args.print_only)
 
 
@@ -403,6 +407,11 @@ def parser() -> argparse.ArgumentParser:
     view.add_argument("--print-only", action="store_true", help="print the viewer command")
     view.add_argument("--web", action="store_true",
                       help="serve the recording in Rerun's web viewer and print its URL")
+    view.add_argument("--port", type=int, default=9090, help="the web viewer's HTTP port (--web)")
+    view.add_argument("--grpc-port", type=int, default=9876,
+                      help="the port of Rerun's gRPC proxy that serves the recording (--web)")
+    view.add_argument("--host", default="127.0.0.1",
+                      help="address to listen on (--web; default 127.0.0.1, this machine only)")
     view.set_defaults(fn=cmd_view)
     return ap
 
