@@ -52,6 +52,9 @@ class RunResult:
     output_errors: list[str]
     wall_s: float
     failures: list[str] = None
+    warnings: int = 0       # warnings the cells raised, in <out_dir>/warnings.log
+    cached_cells: int = 0
+    cells: int = 0
 
     @property
     def ok(self) -> bool:
@@ -445,7 +448,11 @@ def finish(plan: Plan, done: list, cached: int, start: float, cell_s: float) -> 
     writing = time.time()
     protocol, out_dir = plan.protocol, plan.out_dir
     rows = [r for rows, _ in done for r in rows]
-    artifacts = {c.index: art for c, (_, art) in zip(plan.cells, done) if art}
+    from .worker import WARNINGS
+    cell_warnings = [(c, art[WARNINGS]) for c, (_, art) in zip(plan.cells, done)
+                     if art and art.get(WARNINGS)]
+    artifacts = {c.index: kept for c, (_, art) in zip(plan.cells, done)
+                 if art and (kept := {k: v for k, v in art.items() if k != WARNINGS})}
     table = tidy(rows)
     failed, skipped, failures = _tally(plan.cells, done)
 
@@ -456,6 +463,10 @@ def finish(plan: Plan, done: list, cached: int, start: float, cell_s: float) -> 
     try:
         errors = _write_outputs(plan, done, artifacts, table, failed, skipped, cached, start,
                                 cell_s, writing, staging)
+        if cell_warnings:  # the cells' warnings, kept out of the progress display
+            io.write_text(staging / "warnings.log", "".join(
+                f"{c.learner} {dict(c.params)} rep {c.repetition}: {w}\n"
+                for c, ws in cell_warnings for w in ws))
         publish(staging, out_dir / protocol.id)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
@@ -463,7 +474,8 @@ def finish(plan: Plan, done: list, cached: int, start: float, cell_s: float) -> 
     wall = cell_s + time.time() - writing
     out = out_dir / protocol.id
     claims = io.read_json(out / "claims.json")["claims"]
-    return RunResult(protocol, table, claims, failed, out, errors, wall, failures)
+    return RunResult(protocol, table, claims, failed, out, errors, wall, failures,
+                     sum(len(ws) for _, ws in cell_warnings), cached, len(plan.cells))
 
 
 @dataclass

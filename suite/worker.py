@@ -11,6 +11,8 @@ package is not installed) gets status "skipped" with the reason.
 from __future__ import annotations
 
 import traceback
+import warnings
+from pathlib import Path
 
 # threadpool_limits (run_cell) limits only the BLAS libraries already loaded: scipy's own OpenBLAS,
 # loaded here, and not lazily by a cell's first scipy.linalg call, so that the first cell of a
@@ -39,9 +41,25 @@ def failed(cell: Cell, status: str, message: str, **extra):
                         for s in dict(cell.params).get("splits") or ("",)], {}
 
 
+WARNINGS = "warnings"  # the artifacts key of a cell's warnings (the runner writes warnings.log)
+
+
 def run_cell(cell: Cell):
     """(index, rows, artifacts): rows carry the cell's parameters; an exception becomes rows
-    with status 'error' and the message, so a sweep always has a row for every cell."""
+    with status 'error' and the message, so a sweep always has a row for every cell. The
+    warnings the cell raised are collected (artifacts[WARNINGS], each once), not printed
+    through the progress display."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        index, rows, artifacts = _run_cell(cell)
+    seen = list(dict.fromkeys(f"{w.category.__name__}: {w.message} ({Path(w.filename).name}:"
+                              f"{w.lineno})" for w in caught))
+    if seen:
+        artifacts = {**artifacts, WARNINGS: seen}
+    return index, rows, artifacts
+
+
+def _run_cell(cell: Cell):
     # One BLAS thread per cell: results do not depend on --jobs, and workers do not oversubscribe.
     with threadpool_limits(limits=1):
         try:

@@ -141,7 +141,9 @@ def _report(res) -> None:
     tqdm.write(f"{res.protocol.id}: {len(res.table)} rows in {res.wall_s:.1f} s -> "
                f"{res.out_dir}/ ; claims reproduced {verdicts.count('holds')}/"
                f"{len(verdicts)} (not evaluable {verdicts.count('not evaluable')}"
-               + (f", diverged {diverged}" if diverged else "") + ")", file=sys.stdout)
+               + (f", diverged {diverged}" if diverged else "") + ")"
+               + (f"; {res.warnings} warning(s) in {res.out_dir}/warnings.log"
+                  if getattr(res, "warnings", 0) else ""), file=sys.stdout)
     if not res.ok:
         tqdm.write(f"{res.protocol.id}: {res.failed_cells} failed cell(s); see "
                    f"{res.out_dir}/summary.md", file=sys.stderr)
