@@ -122,6 +122,7 @@ def cmd_run(args) -> int:
                 results = runner.run_many(plans, jobs=args.jobs, cache=cache,
                                           scheduler=args.scheduler, bar=overall,
                                           on_done=_report)
+            print(closing_table(results), flush=True)
     except runner.Interrupted as exc:
         print(f"bodyschema: {exc}", file=sys.stderr)
         return 130
@@ -151,6 +152,28 @@ def _report(res) -> None:
             tqdm.write(f"  {line}", file=sys.stderr)
         for err in res.output_errors:
             tqdm.write(f"{res.protocol.id}: {err}", file=sys.stderr)
+
+
+def closing_table(results) -> str:
+    """The table `run all` ends with: per protocol its cells (computed, cached, failed), claims
+    reproduced (`outputs.counts_text`, the rule of REPRODUCTION.md), warnings and time; then the
+    totals."""
+    from ..outputs import counts_text
+
+    head = ("protocol", "cells", "computed", "cached", "failed", "claims reproduced", "warnings",
+            "time (s)")
+    rows = [(r.protocol.id, r.cells, r.cells - r.cached_cells, r.cached_cells, r.failed_cells,
+             counts_text(r.claims) if r.claims else "–", r.warnings, f"{r.wall_s:.1f}")
+            for r in results]
+    rows.append(("all", *(sum(r[i] for r in rows) for i in range(1, 5)),
+                 f"{sum(len(r.claims) and sum(c.get('verdict') == 'holds' for c in r.claims) for r in results)}"
+                 f"/{sum(len(r.claims) for r in results)} (every reading)",
+                 sum(r[6] for r in rows), f"{sum(r.wall_s for r in results):.1f}"))
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
+    line = lambda r: "  ".join(str(x).ljust(w) if i in (0, 5) else str(x).rjust(w)  # noqa: E731
+                               for i, (x, w) in enumerate(zip(r, widths)))
+    return "\n".join([line(head), line(["-" * w for w in widths]), *map(line, rows[:-1]),
+                      line(["-" * w for w in widths]), line(rows[-1])])
 
 
 def _bar(total: int, desc: str, enabled: bool):
