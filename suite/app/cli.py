@@ -122,6 +122,7 @@ def cmd_run(args) -> int:
                 results = runner.run_many(plans, jobs=args.jobs, cache=cache,
                                           scheduler=args.scheduler, bar=overall,
                                           on_done=_report)
+            print(closing_table(results), flush=True)
     except runner.Interrupted as exc:
         print(f"bodyschema: {exc}", file=sys.stderr)
         return 130
@@ -141,7 +142,9 @@ def _report(res) -> None:
     tqdm.write(f"{res.protocol.id}: {len(res.table)} rows in {res.wall_s:.1f} s -> "
                f"{res.out_dir}/ ; claims reproduced {verdicts.count('holds')}/"
                f"{len(verdicts)} (not evaluable {verdicts.count('not evaluable')}"
-               + (f", diverged {diverged}" if diverged else "") + ")", file=sys.stdout)
+               + (f", diverged {diverged}" if diverged else "") + ")"
+               + (f"; {res.warnings} warning(s) in {res.out_dir}/warnings.log"
+                  if getattr(res, "warnings", 0) else ""), file=sys.stdout)
     if not res.ok:
         tqdm.write(f"{res.protocol.id}: {res.failed_cells} failed cell(s); see "
                    f"{res.out_dir}/summary.md", file=sys.stderr)
@@ -149,6 +152,28 @@ def _report(res) -> None:
             tqdm.write(f"  {line}", file=sys.stderr)
         for err in res.output_errors:
             tqdm.write(f"{res.protocol.id}: {err}", file=sys.stderr)
+
+
+def closing_table(results) -> str:
+    """The table `run all` ends with: per protocol its cells (computed, cached, failed), claims
+    reproduced (`outputs.counts_text`, the rule of REPRODUCTION.md), warnings and time; then the
+    totals."""
+    from ..outputs import counts_text
+
+    head = ("protocol", "cells", "computed", "cached", "failed", "claims reproduced", "warnings",
+            "time (s)")
+    rows = [(r.protocol.id, r.cells, r.cells - r.cached_cells, r.cached_cells, r.failed_cells,
+             counts_text(r.claims) if r.claims else "–", r.warnings, f"{r.wall_s:.1f}")
+            for r in results]
+    rows.append(("all", *(sum(r[i] for r in rows) for i in range(1, 5)),
+                 f"{sum(len(r.claims) and sum(c.get('verdict') == 'holds' for c in r.claims) for r in results)}"
+                 f"/{sum(len(r.claims) for r in results)} (every reading)",
+                 sum(r[6] for r in rows), f"{sum(r.wall_s for r in results):.1f}"))
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
+    line = lambda r: "  ".join(str(x).ljust(w) if i in (0, 5) else str(x).rjust(w)  # noqa: E731
+                               for i, (x, w) in enumerate(zip(r, widths)))
+    return "\n".join([line(head), line(["-" * w for w in widths]), *map(line, rows[:-1]),
+                      line(["-" * w for w in widths]), line(rows[-1])])
 
 
 def _bar(total: int, desc: str, enabled: bool):
@@ -307,18 +332,23 @@ def cmd_view(args) -> int:
                          f"`{_run_command(proto.id, args.scale, out)}`")
     from . import viewer
     if args.web:
-        return viewer.serve_web(rrd, print_only=args.print_only)
+        try:
+            return viewer.serve_web(rrd, args.port, args.grpc_port, print_only=args.print_only,
+                                    host=args.host)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
     return viewer.open_native(rrd, print_only=args.print_only)
 
 
 def cmd_report(args) -> int:
     from .. import io
-    from . import report
+    from . import html_report, report
 
     out = _folder(args)
     io.write_text(out / "REPRODUCTION.md", report.reproduction_report(out))
     io.write_text(out / "GALLERY.md", report.gallery(out))
-    print(f"wrote {out / 'REPRODUCTION.md'} and {out / 'GALLERY.md'}")
+    io.write_text(out / "index.html", html_report.html_report(out))
+    print(f"wrote {out / 'REPRODUCTION.md'}, {out / 'GALLERY.md'} and {out / 'index.html'}")
     return 0
 
 
@@ -390,7 +420,8 @@ def parser() -> argparse.ArgumentParser:
     cache.add_argument("action", choices=("info", "clear"))
     cache.add_argument("protocol", nargs="?", help="only this protocol's cells")
     cache.set_defaults(fn=cmd_cache)
-    rep = sub.add_parser("report", help="write REPRODUCTION.md: every protocol's claims and verdicts")
+    rep = sub.add_parser("report", help="write REPRODUCTION.md, GALLERY.md and index.html: every "
+                         "protocol's figures, claims and verdicts")
     rep.add_argument("--scale", default="full", choices=SCALES)
     rep.add_argument("--out")
     rep.set_defaults(fn=cmd_report)
@@ -401,6 +432,11 @@ def parser() -> argparse.ArgumentParser:
     view.add_argument("--print-only", action="store_true", help="print the viewer command")
     view.add_argument("--web", action="store_true",
                       help="serve the recording in Rerun's web viewer and print its URL")
+    view.add_argument("--port", type=int, default=9090, help="the web viewer's HTTP port (--web)")
+    view.add_argument("--grpc-port", type=int, default=9876,
+                      help="the port of Rerun's gRPC proxy that serves the recording (--web)")
+    view.add_argument("--host", default="127.0.0.1",
+                      help="address to listen on (--web; default 127.0.0.1, this machine only)")
     view.set_defaults(fn=cmd_view)
     return ap
 
