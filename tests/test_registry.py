@@ -29,6 +29,7 @@ import learners
 import protocols
 from learners.kbm import KBMLeastSquares
 from suite.app import cli
+from suite import outputs
 from suite.metrics import STATS
 from suite.protocol import Protocol, Scale, UsageError
 from suite.recording import read_entities
@@ -341,9 +342,9 @@ def test_every_protocol_runs_at_smoke_scale(run_all, pid):
     assert claims["protocol"] == pid and claims["scale"] == "smoke"
     entries = {(c["id"], c["reading"], c["learner"]) for c in claims["claims"]}
     assert all(CLAIM_KEYS <= c.keys() for c in claims["claims"])
-    learners_run = set(table["learner"])
-    declared = {(c.id, c.reading, who) for c in proto.claims
-                for who in (["all"] if c.scope == "run" else learners_run)}
+    # once per learner the claim is about (`Claim.about`, else every non-baseline learner)
+    declared = {(c.id, c.reading, target[0]) for c in proto.claims
+                for target in outputs._targets(c, proto, table)}
     assert entries == declared and len(claims["claims"]) == len(declared)
 
 

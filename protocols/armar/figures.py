@@ -13,10 +13,9 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection  # noqa: E402
 
 from suite.table import ok_rows  # noqa: E402
 
-from .thesis import FK, THESIS, VISION  # noqa: E402
+from .thesis import FK, JOINTS, THESIS, VISION  # noqa: E402
 
 TRIAL_COLORS = {1: "tab:blue", 2: "tab:orange", 3: "tab:green"}
-JOINTS = ("shoulder 1", "shoulder 2", "upper arm", "elbow", "under arm", "wrist 1", "wrist 2")
 
 
 def sensor_bars(table, *, title=""):

@@ -18,7 +18,7 @@ from robots import armar3
 
 from .recording import (N_LEARN, ROBOT, RecordingError, allow_extra_columns, check_recording,
                         n_learn_of, nominal_robot)
-from .thesis import FK, LABELS, STATS5, THESIS, TRIAL_SPLITS, VISION
+from .thesis import FK, JOINTS, LABELS, STATS5, THESIS, TRIAL_SPLITS, VISION
 
 
 @dataclass(frozen=True)
@@ -193,9 +193,8 @@ def _titled(figure, title):
 
 
 def joint_labels(table, n: int) -> list[str]:
-    """Names of the n joints of the arm `table` was measured on: the ARMAR-IIIb's (figures.JOINTS)
+    """Names of the n joints of the arm `table` was measured on: the ARMAR-IIIb's (thesis.JOINTS)
     on the surrogate, the nominal model's joint names on a recording (q1 ... qn if unknown)."""
-    from .figures import JOINTS
     own = recorded(table)
     if own is None:
         return list(JOINTS[:n]) if n <= len(JOINTS) else [f"q{j + 1}" for j in range(n)]

@@ -97,3 +97,5 @@ LABELS = {VISION: "vision", FK: "FK", PLS: "PLS-1",
           DELTA_SHUFFLED: "δ-rule (shuffled)"}
 TRIAL_SPLITS = ("T1", "T2", "T3")
 
+# the seven joints of the left arm, in chain order (the names of Figs. 7.3 and 7.5)
+JOINTS = ("shoulder 1", "shoulder 2", "upper arm", "elbow", "under arm", "wrist 1", "wrist 2")
