@@ -86,7 +86,8 @@ def test_a_recording_file_gives_the_same_tables(rec, tmp_path):
     for name in ("trial", "time", "Q", "vision", "mocap", "fk"):
         assert np.array_equal(getattr(back, name), getattr(rec, name)), name
     for pid in ("table-7.1", "table-7.2"):
-        assert _run(pid, tmp_path / "sim") == 0
+        # the fixture's trials are the calibrated surrogate's (simulation.simulated)
+        assert _run(pid, tmp_path / "sim", "--set", "surrogate=calibrated") == 0
         assert _run(pid, tmp_path / "file", "--data", str(path)) == 0
         a = pd.read_csv(tmp_path / "sim" / pid / "results.csv")
         b = pd.read_csv(tmp_path / "file" / pid / "results.csv")

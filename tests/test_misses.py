@@ -184,8 +184,9 @@ def test_lwpr_missing_a_whole_trial_is_a_miss_rate_in_row_table_figure_and_claim
     assert NOTHING_ANSWERED in verdicts["worse-than-pls"]["detail"]
 
     summary = (out / "summary.md").read_text()
-    assert "| T2 | misses | 100.00 (27.80)% | " in summary
-    assert "| T2 | mean | – (64.9) | " in summary
+    # a recording: its own numbers, no thesis numbers beside them (issue 21)
+    assert "| T2 | misses | 100.00% | " in summary
+    assert "| T2 | mean | – | " in summary
 
     # the figure: a cross with the miss rate where the bar has no height, in each such cell
     proto = protocols.get("table-7.3")

@@ -184,7 +184,7 @@ def test_the_delta_rules_start_is_the_nominal_fk_over_the_whole_joint_box(name, 
     else:                           # a file without fk columns, read with --set robot=ur5e
         rec = Recording(rec.trial, rec.time, rec.Q, rec.vision, rec.mocap, rec.fk,
                         source="file.csv", key="k")
-    model = data.nominal_fk(rec, robot, {})
+    model = data.nominal_fk(rec, robot, {"surrogate": "calibrated"})
     learn = rec.learn(1, 400)
     net = learners.create("kbm-llms").fit(rec.Q[:800], rec.fk[:800])
     net.control_points_ = adapters.cached_fk_net(rec, learn, None, model)

@@ -108,7 +108,7 @@ def test_joint_range_fills_the_cells_robot_and_each_data_function_measures_what_
 
 def test_a_fill_word_the_data_does_not_measure_is_refused_before_any_cell():
     import protocols
-    with pytest.raises(UsageError, match="'inbuilt-fk'.*does not measure; it measures: joint-range"):
+    with pytest.raises(UsageError, match="'inbuilt-fk'.*does not measure; it measures: cell-robot, joint-range"):
         check_learner(protocols.get("fig-6.3a"), "kbm-delta:init=inbuilt-fk")
     check_learner(protocols.get("table-7.3"), "kbm-delta:init=inbuilt-fk")  # chapter 7 does
     # a data function that declares no word measures none

@@ -316,7 +316,8 @@ def test_run_all_exits_0(run_all):
 def test_every_protocol_runs_at_smoke_scale(run_all, pid):
     out, _, _ = run_all
     proto, folder = PROTOCOLS[pid], out / pid
-    assert {p.name for p in folder.iterdir()} == expected_outputs(proto)
+    # warnings.log: only where a cell warned (e.g. scikit-learn's ConvergenceWarning)
+    assert {p.name for p in folder.iterdir()} - {"warnings.log"} == expected_outputs(proto)
     for path in folder.iterdir():
         assert path.stat().st_size > 0, path.name
     # the lead columns, numbers where numbers belong, known statuses, rows as the manifest says
