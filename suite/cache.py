@@ -18,25 +18,45 @@ in it: protocols (a cell carries all their parameters; a data function defined i
 is followed like any module), figures, claims, reports and recordings, which are redrawn from the
 rows on every run.
 
-The store is diskcache (SQLite with atomic transactions, safe with several processes); an entry
-that cannot be read is deleted and recomputed, never trusted. Only cells whose rows are all `ok`
-or `invalid` are stored: failed, skipped, timed-out, out-of-memory and crashed cells run again.
+The store holds data, never code: one file per cell, `cells/<ab>/<key>.cell`, written atomically
+(a temporary file renamed into place, so several processes may share the folder): a JSON tree of
+the cell's rows and arrays' structure (every value typed: floats by their exact hex, tuples,
+dicts with any keys, numpy scalars by dtype and bytes) followed by an NPZ of its arrays, read
+with `allow_pickle=False`, so loading an entry cannot run anything. Each entry carries an
+HMAC-SHA256 over its cell key and contents with a per-user key (`key` in the folder, created
+with 0600 permissions): an entry that fails the check (edited, truncated, planted, written for
+another key) is deleted and recomputed with a warning, never trusted. The folder is refused
+(CacheError, exit 2) when it is not owned by the user or is writable by group or others, and so
+is a key file that others can read. Only cells whose rows are all `ok` or `invalid` are stored:
+failed, skipped, timed-out, out-of-memory and crashed cells run again. A value the format cannot
+hold (an object array, a type other than None, bool, int, float, str, list, tuple, dict, numpy
+arrays and scalars) is not stored: that cell is computed again next time.
 Location: $BODYSCHEMA_CACHE, else `.cache/bodyschema` in the current folder.
 """
 from __future__ import annotations
 
 import ast
+import hmac
+import io
+import json
+import shutil
+import stat
+import struct
+import sys
+import tempfile
 import functools
 import hashlib
 import importlib.util
 import os
 from pathlib import Path
 
+from .protocol import UsageError
+
 REPO = Path(__file__).resolve().parent.parent
 PROJECT = ("suite", "learners", "robots", "protocols")
 ALWAYS = ("suite.schedules", "suite.protocol", "suite.worker", "suite.metrics")
 CACHEABLE = {"ok", "invalid"}
-FORMAT = 2  # bump when the stored value's layout or the key's recipe changes
+FORMAT = 3  # bump when the stored value's layout or the key's recipe changes
 
 
 def default_folder() -> Path:
@@ -133,28 +153,205 @@ def cell_key(cell) -> str:
     return hashlib.sha256(repr(parts).encode()).hexdigest()
 
 
-class CellCache:
-    def __init__(self, folder: str | Path | None = None):
-        import diskcache
+class CacheError(UsageError):
+    """The cache folder (or its key) cannot be trusted or used: the message says why and what to
+    do (exit 2 on the command line)."""
 
+
+MAGIC = b"BSCELL3\n"
+_LEGACY = ("cache.db", "cache.db-wal", "cache.db-shm")  # diskcache's index (FORMAT <= 2: pickles)
+
+
+def _encode(value, arrays: list):
+    """`value` as a JSON tree of tagged nodes, its arrays appended to `arrays`; TypeError for
+    anything the format does not hold exactly."""
+    import numpy as np
+
+    t = type(value)
+    if value is None or t is bool or t is int or t is str:
+        return value
+    if t is float:
+        return ["f", value.hex()]
+    if t is list or t is tuple:
+        return ["l" if t is list else "t", [_encode(v, arrays) for v in value]]
+    if t is dict:
+        return ["d", [[_encode(k, arrays), _encode(v, arrays)] for k, v in value.items()]]
+    if t is np.ndarray and not value.dtype.hasobject:
+        arrays.append(value)
+        return ["a", len(arrays) - 1]
+    if isinstance(value, np.generic) and not value.dtype.hasobject and t.__module__ == "numpy":
+        return ["n", value.dtype.str, value.tobytes().hex()]
+    raise TypeError(f"the cache does not hold values of type {t.__module__}.{t.__qualname__}")
+
+
+def _decode(node, arrays):
+    import numpy as np
+
+    if not isinstance(node, list):
+        if node is None or isinstance(node, (bool, int, str)):
+            return node
+        raise ValueError(f"unexpected node {type(node).__name__}")
+    if len(node) == 3 and node[0] == "n":
+        dtype = np.dtype(node[1])
+        raw = bytes.fromhex(node[2])
+        if dtype.hasobject or len(raw) != dtype.itemsize:
+            raise ValueError("bad numpy scalar")
+        return np.frombuffer(raw, dtype=dtype)[0]
+    tag, body = node if len(node) == 2 else (None, None)
+    if tag == "f":
+        return float.fromhex(body)
+    if tag == "l":
+        return [_decode(v, arrays) for v in body]
+    if tag == "t":
+        return tuple(_decode(v, arrays) for v in body)
+    if tag == "d":
+        return {_decode(k, arrays): _decode(v, arrays) for k, v in body}
+    if tag == "a":
+        return arrays[f"a{int(body)}"]
+    raise ValueError(f"unknown node {node[:1]!r}")
+
+
+def pack(value) -> tuple[bytes, bytes]:
+    """(JSON, NPZ) bytes of `value`; TypeError if the format cannot hold it exactly."""
+    import numpy as np
+
+    arrays: list = []
+    tree = _encode(value, arrays)
+    head = json.dumps(tree, allow_nan=False, separators=(",", ":")).encode()
+    buf = io.BytesIO()
+    np.savez(buf, **{f"a{i}": a for i, a in enumerate(arrays)})
+    return head, buf.getvalue()
+
+
+def unpack(head: bytes, npz: bytes):
+    """The value `pack` gave (head, npz): JSON and a pickle-free NPZ, nothing executed."""
+    import numpy as np
+
+    tree = json.loads(head)
+    with np.load(io.BytesIO(npz), allow_pickle=False) as z:
+        arrays = {name: z[name] for name in z.files}
+    return _decode(tree, arrays)
+
+
+def check_folder(folder: Path) -> None:
+    """Refuse (CacheError) a cache folder that others could have written: not owned by this
+    user, writable by group or others, or not a folder; create it (0700) if missing."""
+    if folder.is_symlink() or folder.exists():
+        try:
+            st = folder.stat()
+        except OSError as exc:
+            raise CacheError(f"cache folder {folder}: cannot be read ({exc.strerror})") from None
+        if not stat.S_ISDIR(st.st_mode):
+            raise CacheError(f"cache folder {folder}: is not a folder; remove it or set "
+                             "BODYSCHEMA_CACHE to a folder of your own")
+    else:
+        try:
+            folder.mkdir(parents=True, mode=0o700)
+        except FileExistsError:
+            pass
+        except OSError as exc:
+            raise CacheError(f"cache folder {folder}: cannot be created ({exc.strerror}); set "
+                             "BODYSCHEMA_CACHE to a folder you can write, or use --no-cache") \
+                from None
+        st = folder.stat()
+    why = []
+    if hasattr(os, "getuid") and st.st_uid != os.getuid():
+        why.append(f"it is owned by uid {st.st_uid}, not by you (uid {os.getuid()})")
+    if st.st_mode & 0o022:
+        why.append(f"it is writable by {'group and others' if st.st_mode & 0o022 == 0o022 else 'group' if st.st_mode & 0o020 else 'others'} (mode {stat.filemode(st.st_mode)})")
+    if why:
+        raise CacheError(f"cache folder {folder} refused: {'; '.join(why)}: another user could "
+                         "plant entries in it. Use a folder of your own (BODYSCHEMA_CACHE=...), "
+                         f"`chmod go-w {folder}`, or --no-cache")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise CacheError(f"cache folder {folder}: is not writable; set BODYSCHEMA_CACHE to a "
+                         "folder you can write, or use --no-cache")
+
+
+def _key_of(folder: Path) -> bytes:
+    """The per-user HMAC key in `folder` (created once, 0600); CacheError if others can read or
+    write it."""
+    path = folder / "key"
+    if not path.exists() and not path.is_symlink():
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".key.")   # 0600
+        try:
+            os.write(fd, os.urandom(32))
+            os.close(fd)
+            os.link(tmp, path)        # atomic, and fails if another process made it first
+        except FileExistsError:
+            pass
+        finally:
+            os.unlink(tmp)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+    except OSError as exc:
+        raise CacheError(f"cache key {path}: cannot be opened ({exc.strerror}); remove it (the "
+                         "cache's entries are then recomputed)") from None
+    with os.fdopen(fd, "rb") as fh:
+        st = os.fstat(fh.fileno())
+        secret = fh.read(64)
+    if (hasattr(os, "getuid") and st.st_uid != os.getuid()) or st.st_mode & 0o077 \
+            or not stat.S_ISREG(st.st_mode) or len(secret) != 32:
+        raise CacheError(f"cache key {path} refused: it must be a 32-byte file of yours that "
+                         f"only you can read (mode {stat.filemode(st.st_mode)}, uid {st.st_uid}, "
+                         f"{len(secret)} bytes); remove it and the cache's entries are recomputed")
+    return secret
+
+
+def _warn(message: str) -> None:
+    print(f"bodyschema: warning: {message}", file=sys.stderr)
+
+
+class CellCache:
+    """Finished cells, one authenticated data-only file each (see the module's docstring)."""
+
+    def __init__(self, folder: str | Path | None = None):
         self.folder = Path(folder) if folder else default_folder()
-        self.db = diskcache.Cache(str(self.folder), size_limit=2**40, eviction_policy="none")
+        check_folder(self.folder)
+        self._secret = _key_of(self.folder)
+        self.cells = self.folder / "cells"
+        self._unwritable = False
+
+    def _path(self, key: str) -> Path:
+        return self.cells / key[:2] / f"{key}.cell"
+
+    def _mac(self, key: str, body: bytes) -> bytes:
+        return hmac.new(self._secret, b"bodyschema-cell\0" + key.encode() + b"\0" + body,
+                        hashlib.sha256).digest()
+
+    def _read(self, key: str, path: Path):
+        """(protocol tag, value) of the entry at `path` for `key`; ValueError when it is not an
+        intact entry of this cache (its MAC checked before anything is parsed)."""
+        blob = path.read_bytes()
+        if not blob.startswith(MAGIC) or len(blob) < len(MAGIC) + 40:
+            raise ValueError("not an entry of this cache's format")
+        mac, body = blob[len(MAGIC):len(MAGIC) + 32], blob[len(MAGIC) + 32:]
+        if not hmac.compare_digest(mac, self._mac(key, body)):
+            raise ValueError("its integrity tag does not match (edited, truncated or not "
+                             "written by this cache)")
+        n_tag, n_head = struct.unpack("<QQ", body[:16])
+        tag = body[16:16 + n_tag].decode()
+        head = body[16 + n_tag:16 + n_tag + n_head]
+        return tag, unpack(head, body[16 + n_tag + n_head:])
 
     def get(self, cell):
         key = cell_key(cell)
+        path = self._path(key)
         try:
-            value = self.db.get(key)
-        except Exception:  # noqa: BLE001 - unreadable: recompute
-            value = None
-            self.db.delete(key)
-        if value is None:
-            return None
-        try:
+            _, value = self._read(key, path)
             index, rows, artifacts = value
             assert isinstance(rows, list) and rows and isinstance(artifacts, dict)
-            assert all(r["status"] in CACHEABLE for r in rows)
-        except Exception:  # noqa: BLE001 - not what this cache writes: recompute
-            self.db.delete(key)
+            assert all(isinstance(r, dict) and r.get("status") in CACHEABLE for r in rows)
+        except FileNotFoundError:
+            return None
+        except Exception as exc:  # noqa: BLE001 - never trusted: deleted, recomputed
+            _warn(f"cache entry {path} of {cell.describe()} ignored and deleted: "
+                  f"{exc if isinstance(exc, ValueError) else type(exc).__name__}; the cell is "
+                  "computed again")
+            try:
+                path.unlink(missing_ok=True)
+            except OSError:
+                pass
             return None
         return cell.index, cell.own_rows(rows), artifacts  # maybe stored by a sharing protocol
 
@@ -162,22 +359,81 @@ class CellCache:
         _, rows, artifacts = result
         if not rows or any(r.get("status") not in CACHEABLE for r in rows):
             return False
-        self.db.set(cell_key(cell), (cell.index, rows, artifacts), tag=cell.protocol)
+        try:
+            head, npz = pack((cell.index, rows, artifacts))
+        except (TypeError, ValueError):
+            return False   # a value the format cannot hold exactly: computed again next time
+        key = cell_key(cell)
+        tag = cell.protocol.encode()
+        body = struct.pack("<QQ", len(tag), len(head)) + tag + head + npz
+        path = self._path(key)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{key[:8]}.")
+            try:
+                with os.fdopen(fd, "wb") as fh:
+                    fh.write(MAGIC + self._mac(key, body) + body)
+                os.replace(tmp, path)
+            except BaseException:
+                Path(tmp).unlink(missing_ok=True)
+                raise
+        except OSError as exc:
+            if not self._unwritable:
+                _warn(f"cache folder {self.folder}: cannot store cells ({exc.strerror}); the "
+                      "run goes on without storing them")
+                self._unwritable = True
+            return False
         return True
 
+    def _entries(self):
+        return sorted(self.cells.glob("*/*.cell")) if self.cells.is_dir() else []
+
     def info(self, protocol: str | None = None) -> dict:
+        """Cells per protocol, bytes, and what is damaged: entries failing their check and an
+        old-format index (which is never read)."""
         tags: dict[str, int] = {}
-        for key in self.db.iterkeys():
-            _, tag = self.db.get(key, tag=True)
+        damaged, size = [], 0
+        for path in self._entries():
+            try:
+                size += path.stat().st_size
+                tag, _ = self._read(path.stem, path)
+            except Exception:  # noqa: BLE001 - reported
+                damaged.append(str(path))
+                continue
             tags[tag] = tags.get(tag, 0) + 1
+        legacy = [n for n in _LEGACY if (self.folder / n).exists()]
         if protocol:
             tags = {protocol: tags.get(protocol, 0)}
-        return {"folder": str(self.folder), "cells": tags, "bytes": self.db.volume()}
+        return {"folder": str(self.folder), "cells": tags, "bytes": size, "damaged": damaged,
+                "legacy": legacy}
 
     def clear(self, protocol: str | None = None) -> int:
+        """Remove every entry (of `protocol`'s cells only, if given); without a protocol also
+        damaged entries, temporary files and the old-format (diskcache) store. How many cell
+        entries were removed."""
+        n = 0
+        for path in self._entries():
+            if protocol:
+                try:
+                    blob = path.read_bytes()[len(MAGIC) + 32:]
+                    n_tag = struct.unpack("<Q", blob[:8])[0]
+                    if blob[16:16 + n_tag].decode() != protocol:
+                        continue
+                except Exception:  # noqa: BLE001 - unreadable: not this protocol's to say
+                    continue
+            path.unlink(missing_ok=True)
+            n += 1
         if protocol:
-            return self.db.evict(protocol)
-        return self.db.clear()
+            return n
+        if self.cells.is_dir():
+            shutil.rmtree(self.cells, ignore_errors=True)
+        for name in _LEGACY:
+            (self.folder / name).unlink(missing_ok=True)
+        for sub in self.folder.iterdir():  # diskcache's value files: <hex2>/<hex2>/*.val
+            if sub.is_dir() and len(sub.name) == 2 and all(
+                    f.suffix == ".val" for f in sub.rglob("*") if f.is_file()):
+                shutil.rmtree(sub, ignore_errors=True)
+        return n
 
     def close(self) -> None:
-        self.db.close()
+        pass

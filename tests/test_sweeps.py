@@ -72,11 +72,10 @@ def test_sigkill_at_random_points_then_resume_gives_the_same_table(reference, tm
 def interrupt_after_first_cell(p, cache: Path):
     """Ctrl-C to the run `p` once its first cell is in `cache`: (exit code, seconds it took to
     stop, stderr)."""
-    import diskcache
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:          # until the first cell has finished
         time.sleep(0.3)
-        if (cache / "cache.db").exists() and len(diskcache.Cache(str(cache))):
+        if any((cache / "cells").glob("*/*.cell")):
             break
     t0 = time.monotonic()
     p.send_signal(signal.SIGINT)

@@ -168,6 +168,13 @@ def cmd_cache(args) -> int:
                   f"{info['bytes'] / 2**20:.1f} MiB")
             for pid, n in sorted(info["cells"].items()):
                 print(f"  {pid:14s} {n:6d} cells")
+            if info["damaged"]:
+                print(f"damaged: {len(info['damaged'])} entries fail their integrity check "
+                      f"(never used; a run deletes and recomputes them; `bodyschema cache "
+                      f"clear` removes them), e.g. {info['damaged'][0]}")
+            if info["legacy"]:
+                print(f"old-format index {', '.join(info['legacy'])} in {info['folder']} "
+                      "(pickles: never read; `bodyschema cache clear` removes it)")
     finally:
         cache.close()
     return 0

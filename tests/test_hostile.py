@@ -1,0 +1,157 @@
+"""Hostile files and shared machines (issue 27): a cache that cannot run code, no shadowing of
+modules by the working folder, whole output under concurrency, every flag checked before any
+cell, limits that hold. One test (or a few) per row of the issue's table."""
+import json
+import os
+import pickle
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+import protocols
+from suite import cache as cellcache
+from suite.table import TIMING_COLUMNS
+
+REPO = Path(__file__).resolve().parent.parent
+SMOKE = ["fig-6.3a", "--scale", "smoke", "--jobs", "1", "--quiet"]
+
+
+def cli(args, cache: Path, cwd=REPO, timeout=300, **env):
+    """`python -m suite ARGS` in a process of its own: (exit code, stdout, stderr)."""
+    environ = {**os.environ, "BODYSCHEMA_CACHE": str(cache), "PYTHONPATH": str(REPO), **env}
+    p = subprocess.run([sys.executable, "-m", "suite", *args], cwd=cwd, env=environ,
+                       capture_output=True, text=True, timeout=timeout)
+    return p.returncode, p.stdout, p.stderr
+
+
+def stats_of(folder: Path, pid="fig-6.3a") -> pd.DataFrame:
+    t = pd.read_csv(folder / pid / "results.csv")
+    return t.drop(columns=[c for c in TIMING_COLUMNS if c in t])
+
+
+def entry_of(cache: Path, cell) -> Path:
+    key = cellcache.cell_key(cell)
+    return cache / "cells" / key[:2] / f"{key}.cell"
+
+
+class Payload:
+    """A pickle that, unpickled, creates a marker file (as the issue's os.system payload)."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (os.system, (f"touch {self.marker}",))
+
+
+# ---- row 1: code runs from the cache -------------------------------------------------------
+
+def test_a_planted_pickle_entry_never_runs(tmp_path):
+    cache, marker = tmp_path / "cache", tmp_path / "PWNED"
+    cache.mkdir(mode=0o700)
+    payload = pickle.dumps(Payload(marker))
+    cells = protocols.get("fig-6.3a").cells("smoke")
+    for i, cell in enumerate(cells):  # the key is predictable from the public code
+        path = entry_of(cache, cell)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        # a bare pickle, or one behind this format's magic and a made-up tag
+        path.write_bytes(payload if i % 2 else cellcache.MAGIC + b"\0" * 32 + payload)
+    # and in the old diskcache index, which this cache never opens
+    import diskcache
+    with diskcache.Cache(str(cache)) as old:
+        for cell in cells:
+            old.set(cellcache.cell_key(cell), Payload(marker))
+    marker.unlink(missing_ok=True)   # diskcache's set does not run it; be sure
+    code, out, err = cli(["run", *SMOKE, "--out", str(tmp_path / "out")], cache)
+    assert code == 0, err
+    assert not marker.exists(), "the planted payload ran"
+    assert "integrity tag does not match" in err and "computed again" in err
+    manifest = json.loads((tmp_path / "out" / "fig-6.3a" / "manifest.json").read_text())
+    assert manifest["cached_cells"] == 0
+    # the planted entries were deleted and replaced by real ones
+    code, out, err = cli(["cache", "info"], cache)
+    assert code == 0 and f"{len(cells)} cells" in out and "old-format index cache.db" in out
+    assert not marker.exists()
+    code, out, _ = cli(["cache", "clear"], cache)
+    assert code == 0 and not (cache / "cache.db").exists() and not (cache / "cells").exists()
+
+
+def _edit_mean(path: Path, value: float) -> float:
+    """Replace the first row's `mean` in the entry at `path`, keeping its old tag (an attacker
+    without the key): the old value."""
+    blob = path.read_bytes()
+    mac_end = len(cellcache.MAGIC) + 32
+    n_tag, n_head = struct.unpack("<QQ", blob[mac_end:mac_end + 16])
+    start = mac_end + 16 + n_tag
+    head, npz = blob[start:start + n_head], blob[start + n_head:]
+    index, rows, artifacts = cellcache.unpack(head, npz)
+    old, rows[0]["mean"] = rows[0]["mean"], value
+    new_head, new_npz = cellcache.pack((index, rows, artifacts))
+    path.write_bytes(blob[:mac_end] + struct.pack("<QQ", n_tag, len(new_head))
+                     + blob[mac_end + 16:start] + new_head + new_npz)
+    return old
+
+
+def test_an_edited_number_in_an_entry_never_reaches_results(tmp_path):
+    cache = tmp_path / "cache"
+    code, _, err = cli(["run", *SMOKE, "--out", str(tmp_path / "first")], cache)
+    assert code == 0, err
+    cells = protocols.get("fig-6.3a").cells("smoke")
+    old = _edit_mean(entry_of(cache, cells[0]), 12345.678)
+    assert old != 12345.678
+    code, _, err = cli(["run", *SMOKE, "--out", str(tmp_path / "second")], cache)
+    assert code == 0, err
+    assert "ignored and deleted" in err and "integrity tag does not match" in err
+    text = (tmp_path / "second" / "fig-6.3a" / "results.csv").read_text()
+    assert "12345.678" not in text
+    pd.testing.assert_frame_equal(stats_of(tmp_path / "second"), stats_of(tmp_path / "first"),
+                                  check_exact=True)
+    manifest = json.loads((tmp_path / "second" / "fig-6.3a" / "manifest.json").read_text())
+    assert manifest["cached_cells"] == len(cells) - 1      # the edited one was recomputed
+
+
+def test_the_round_trip_of_an_entry_is_exact(tmp_path):
+    import numpy as np
+
+    value = (3, [{"mean": 0.1 + 0.2, "n": np.int64(7), "f": np.float32(1.5), "b": True,
+                  "nan": float("nan"), "neg0": -0.0, "none": None, "big": 10 ** 30}],
+             {"nets": [(40, np.arange(12.0).reshape(3, 4).T)], 5: {"s": np.array(["ab", "c"])}})
+    back = cellcache.unpack(*cellcache.pack(value))
+    assert back[0] == 3 and type(back[1][0]["n"]) is np.int64 and back[1][0]["n"] == 7
+    row = back[1][0]
+    assert row["mean"].hex() == (0.1 + 0.2).hex() and type(row["f"]) is np.float32
+    assert row["b"] is True and np.isnan(row["nan"]) and str(row["neg0"]) == "-0.0"
+    assert row["none"] is None and row["big"] == 10 ** 30
+    n, net = back[2]["nets"][0]
+    assert type(back[2]["nets"][0]) is tuple and n == 40
+    assert net.tobytes() == np.arange(12.0).reshape(3, 4).T.tobytes()
+    assert list(back[2][5]["s"]) == ["ab", "c"]
+    with pytest.raises(TypeError):
+        cellcache.pack({"x": np.array([object()])})      # never an object array
+    with pytest.raises(TypeError):
+        cellcache.pack({"x": {1, 2}})
+
+
+def test_a_cache_folder_others_can_write_is_refused(tmp_path):
+    cache = tmp_path / "shared"
+    cache.mkdir()
+    os.chmod(cache, 0o777)
+    code, _, err = cli(["run", *SMOKE, "--out", str(tmp_path / "out")], cache)
+    assert code == 2 and "writable by group and others" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+    os.chmod(cache, 0o755)
+    (cache / "key").write_bytes(os.urandom(32))
+    os.chmod(cache / "key", 0o644)
+    code, _, err = cli(["cache", "info"], cache)
+    assert code == 2 and "cache key" in err and "only you can read" in err
+    if os.getuid() == 0:   # a folder of another user (root can make one)
+        other = tmp_path / "theirs"
+        other.mkdir(mode=0o755)
+        os.chown(other, 12345, 12345)
+        code, _, err = cli(["cache", "info"], other)
+        assert code == 2 and "owned by uid 12345" in err
