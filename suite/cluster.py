@@ -23,8 +23,11 @@ def client_for(scheduler, jobs: int):
     if isinstance(scheduler, Client):
         return scheduler, False
     if scheduler == "local":
-        cluster = LocalCluster(n_workers=max(1, jobs), threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        from .pool import safe_path
+
+        with safe_path():   # its worker processes: the current folder not first on their path
+            cluster = LocalCluster(n_workers=max(1, jobs), threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
         return Client(cluster), True
     return Client(scheduler), True
 

@@ -15,6 +15,7 @@ Ctrl-C stops the pool at once (workers are killed), keeping what has finished.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import multiprocessing
 import os
 import resource
@@ -74,10 +75,27 @@ class _Slot:
     deadline: float = float("inf")
 
 
+@contextlib.contextmanager
+def safe_path():
+    """Processes started meanwhile do not put their current folder first on their import path:
+    a spawned worker starts as `python -c`, which would (a concurrent.py in the folder would run
+    in every worker) before it takes the parent's path, on which that folder comes last."""
+    before = os.environ.get("PYTHONSAFEPATH")
+    os.environ["PYTHONSAFEPATH"] = "1"
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop("PYTHONSAFEPATH", None)
+        else:
+            os.environ["PYTHONSAFEPATH"] = before
+
+
 def _start(ctx) -> _Slot:
     parent, child = ctx.Pipe()
     proc = ctx.Process(target=_worker, args=(child,), daemon=True)
-    proc.start()
+    with safe_path():
+        proc.start()
     child.close()
     return _Slot(proc, parent)
 

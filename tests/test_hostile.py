@@ -155,3 +155,34 @@ def test_a_cache_folder_others_can_write_is_refused(tmp_path):
         os.chown(other, 12345, 12345)
         code, _, err = cli(["cache", "info"], other)
         assert code == 2 and "owned by uid 12345" in err
+
+
+# ---- row 2: the current folder first on the import path ------------------------------------
+
+SHADOWS = ("concurrent", "json", "diskcache", "multiprocessing", "numpy")
+
+
+def test_modules_of_the_working_folder_shadow_nothing_but_plugins_load(tmp_path):
+    folder = tmp_path / "work"
+    folder.mkdir()
+    for name in SHADOWS:   # each leaves a marker and breaks the import if it is ever imported
+        (folder / f"{name}.py").write_text(
+            f"open({str(tmp_path / ('IMPORTED-' + name))!r}, 'w').close()\n"
+            f"raise SystemExit('shadowing {name}.py was imported')\n")
+    (folder / "myplugin.py").write_text(
+        "import numpy as np\n"
+        "from sklearn.base import BaseEstimator, RegressorMixin\n\n"
+        "class Mean(RegressorMixin, BaseEstimator):\n"
+        "    def fit(self, X, y):\n"
+        "        self.mean_ = np.mean(np.asarray(y, float), axis=0)\n"
+        "        return self\n\n"
+        "    def predict(self, X):\n"
+        "        return np.tile(self.mean_, (len(X), 1))\n")
+    code, out, err = cli(["cache", "info"], tmp_path / "cache", cwd=folder)
+    assert code == 0, err
+    code, out, err = cli(["run", *SMOKE, "--out", str(tmp_path / "out"), "--jobs", "2",
+                          "--learner", "myplugin:Mean"], tmp_path / "cache", cwd=folder)
+    assert code == 0, err
+    assert not list(tmp_path.glob("IMPORTED-*")), list(tmp_path.glob("IMPORTED-*"))
+    table = pd.read_csv(tmp_path / "out" / "fig-6.3a" / "results.csv")
+    assert set(table["learner"]) == {"myplugin:Mean"} and set(table["status"]) == {"ok"}

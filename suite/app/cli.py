@@ -401,9 +401,10 @@ def main(argv=None) -> int:
     import robots
 
     args = parser().parse_args(argv)
-    # `module:Class` learner specs find modules in the current folder, as with `python -m suite`
+    # `module:Class` learner specs find modules in the current folder, after the standard
+    # library and the dependencies (never before: a json.py there must not shadow json)
     if os.getcwd() not in sys.path and "" not in sys.path:
-        sys.path.insert(0, os.getcwd())
+        sys.path.append(os.getcwd())
     try:
         return args.fn(args)
     except (UsageError, learners.LearnerError, robots.RobotError) as exc:
