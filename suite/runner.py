@@ -33,7 +33,7 @@ from pathlib import Path
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from . import __version__, cluster, data, io, outputs, pool, schedules
+from . import __version__, cluster, data, io, locks, outputs, pool, schedules
 from .data import file_params_of
 from .loading import load_callable
 from .protocol import Cell, Protocol, UsageError
@@ -203,11 +203,24 @@ def publish(staging: Path, out: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
+def _live_owner(name: str) -> bool:
+    """Whether the staging folder or old set `name` belongs to a process that still runs (its
+    pid is in its name: `.staging-<id>-p<pid>-...`, `.old-<id>-<pid>`)."""
+    import re
+
+    m = re.search(r"-p(\d+)-[^-]*$", name) if name.startswith(".staging-") else \
+        re.search(r"-(\d+)$", name)
+    return bool(m) and locks.alive(int(m.group(1)))
+
+
 def clean_stale(out_dir: Path, pid: str) -> None:
-    """Leftovers of killed runs: staging folders, old sets and half-written temporary files."""
+    """Leftovers of killed runs: staging folders, old sets and half-written temporary files
+    (never those of a run that is still alive)."""
     if not out_dir.is_dir():
         return
     for stale in [*out_dir.glob(f".staging-{pid}-*"), *out_dir.glob(f".old-{pid}-*")]:
+        if _live_owner(stale.name):
+            continue
         if not (out_dir / pid).exists() and stale.name.startswith(".old-"):
             os.rename(stale, out_dir / pid)     # a run killed between its two renames
             continue
@@ -400,11 +413,13 @@ def run_plan(plan: Plan, progress: bool = True, cache=None, scheduler=None,
              bar=None) -> RunResult:
     """Run the cells of a prepared plan on `plan.jobs` workers (or on a Dask cluster,
     `scheduler`) and write its outputs (`finish`)."""
-    start = time.time()
-    with _progress(bar, len(plan.cells), f"{plan.protocol.id} ({plan.scale})", progress) as bar:
-        done, cached = _in_order(plan.cells, plan.jobs, cache, scheduler, bar,
-                                 lambda cell: (plan.timeout_s, plan.memory_gb))
-    return finish(plan, done, cached, start, time.time() - start)
+    with locks.output_lock(plan.out_dir):   # one writer per output folder (reentrant)
+        start = time.time()
+        with _progress(bar, len(plan.cells), f"{plan.protocol.id} ({plan.scale})",
+                       progress) as bar:
+            done, cached = _in_order(plan.cells, plan.jobs, cache, scheduler, bar,
+                                     lambda cell: (plan.timeout_s, plan.memory_gb))
+        return finish(plan, done, cached, start, time.time() - start)
 
 
 FAILED = {"error", "invalid", "timeout", "out-of-memory", "crashed"}
@@ -449,7 +464,8 @@ def finish(plan: Plan, done: list, cached: int, start: float, cell_s: float) -> 
 
     out_dir.mkdir(parents=True, exist_ok=True)
     clean_stale(out_dir, protocol.id)
-    staging = Path(tempfile.mkdtemp(prefix=f".staging-{protocol.id}-", dir=out_dir))
+    staging = Path(tempfile.mkdtemp(prefix=f".staging-{protocol.id}-p{os.getpid()}-",
+                                    dir=out_dir))
     os.chmod(staging, 0o755)
     try:
         errors = _write_outputs(plan, done, artifacts, table, failed, skipped, cached, start,
@@ -570,7 +586,10 @@ def run_many(plans: list[Plan], jobs: int = 1, progress: bool = True, cache=None
         return plan.timeout_s, plan.memory_gb
 
     cells = [c for p in plans for c in p.cells]
+    folders = contextlib.ExitStack()
     try:
+        for folder in sorted({str(p.out_dir.resolve()) for p in plans}):
+            folders.enter_context(locks.output_lock(folder))   # one writer per output folder
         for state in pending:
             if not state.missing:  # a protocol without cells at this scale: outputs at once
                 complete(state)
@@ -580,6 +599,8 @@ def run_many(plans: list[Plan], jobs: int = 1, progress: bool = True, cache=None
     except BaseException:
         writer.abandon()
         raise
+    finally:
+        folders.close()
     return [writer.results[id(p)] for p in plans]
 
 

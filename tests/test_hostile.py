@@ -186,3 +186,63 @@ def test_modules_of_the_working_folder_shadow_nothing_but_plugins_load(tmp_path)
     assert not list(tmp_path.glob("IMPORTED-*")), list(tmp_path.glob("IMPORTED-*"))
     table = pd.read_csv(tmp_path / "out" / "fig-6.3a" / "results.csv")
     assert set(table["learner"]) == {"myplugin:Mean"} and set(table["status"]) == {"ok"}
+
+
+# ---- row 3: output not whole under concurrency ---------------------------------------------
+
+EXPECTED = {"results.csv", "claims.json", "summary.md", "manifest.json", "figure.png",
+            "figure.pdf", "recording.rrd"}
+
+
+def _start(args, cache: Path, **kw):
+    env = {**os.environ, "BODYSCHEMA_CACHE": str(cache), "PYTHONPATH": str(REPO)}
+    return subprocess.Popen([sys.executable, "-m", "suite", *args], cwd=REPO, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def test_two_runs_into_one_folder_each_publish_a_whole_set(tmp_path):
+    out = tmp_path / "D"
+    runs = [_start(["run", *SMOKE, "--out", str(out)], tmp_path / f"cache{i}") for i in range(2)]
+    seen, incomplete = 0, []
+    while any(p.poll() is None for p in runs):   # poll the published folder meanwhile
+        folder = out / "fig-6.3a"
+        try:
+            names = {f.name for f in folder.iterdir()}
+        except FileNotFoundError:
+            names = None
+        if names is not None:
+            seen += 1
+            if not EXPECTED <= names:
+                incomplete.append(sorted(names))
+        time.sleep(0.01)
+    results = [(p.returncode, *p.communicate()) for p in runs]
+    assert [r[0] for r in results] == [0, 0], results
+    assert not incomplete, incomplete[:3]
+    assert "Traceback" not in results[0][2] + results[1][2]
+    # the second waited for the first, and said so
+    assert any("is being written by pid" in r[2] for r in results), results
+    assert EXPECTED <= {f.name for f in (out / "fig-6.3a").iterdir()}
+    assert not [f.name for f in out.iterdir() if f.name.startswith(".")]   # no lock, no staging
+
+
+def test_a_held_folder_is_refused_after_wait_and_a_dead_holder_is_taken_over(tmp_path):
+    from suite import locks
+
+    out = tmp_path / "D"
+    with locks.output_lock(out):   # held by this (live) process
+        code, _, err = cli(["run", *SMOKE, "--out", str(out), "--wait", "1"], tmp_path / "c")
+    assert code == 2 and f"pid {os.getpid()}" in err and "gave up after 1 s" in err
+    assert not (out / "fig-6.3a").exists()
+    # a lock file left by a process that died (its flock went with it) is taken over
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()
+    out.mkdir(exist_ok=True)
+    (out / locks.NAME).write_text(f"{dead}\nbodyschema run fig-6.3a\n")
+    stale = out / f".staging-fig-6.3a-p{dead}-abc"   # and its staging folder is cleaned up
+    stale.mkdir()
+    live = out / f".staging-fig-6.3a-p{os.getpid()}-abc"   # a live run's is kept
+    live.mkdir()
+    code, _, err = cli(["run", *SMOKE, "--out", str(out), "--wait", "5"], tmp_path / "c")
+    assert code == 0, err
+    assert not stale.exists() and live.exists()
+    assert (out / "fig-6.3a" / "results.csv").is_file()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -68,6 +69,8 @@ def cmd_run(args) -> int:
     targets = list(protocols.available().values()) if args.protocol == "all" else [
         protocols.get(args.protocol)]
     overrides = parse_overrides(args.overrides or [])
+    if args.wait is not None and not (math.isfinite(args.wait) and args.wait >= 0):
+        raise UsageError(f"--wait must be a finite number of seconds >= 0, got {args.wait}")
     if args.data:
         readers = [pid for pid, p in protocols.available().items() if runner.reads_recording(p)]
         none = [p.id for p in targets if p.id not in readers]
@@ -100,7 +103,17 @@ def cmd_run(args) -> int:
         except ImportError:
             raise UsageError("--scheduler needs dask's distributed package: "
                              "pip install -e '.[dask]'") from None
+    from .. import locks
+
     cache = None if args.no_cache else _cache()
+    try:
+        # one writer per output folder: a second run waits (at most --wait seconds)
+        lock = locks.output_lock(out, args.wait)
+        lock.__enter__()
+    except BaseException:
+        if cache is not None:
+            cache.close()
+        raise
     try:
         if len(plans) == 1:
             results = [runner.run_plan(plans[0], progress=not args.quiet, cache=cache,
@@ -118,6 +131,7 @@ def cmd_run(args) -> int:
         print(f"bodyschema: {exc}", file=sys.stderr)
         return 130
     finally:
+        lock.__exit__(None, None, None)
         if cache is not None:
             cache.close()
     return 0 if all(res.ok for res in results) else 1
@@ -354,6 +368,9 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--scheduler", metavar="ADDRESS",
                      help="run the cells on a Dask cluster (tcp://host:8786), or 'local' for a "
                           "LocalCluster of --jobs workers here")
+    run.add_argument("--wait", type=float, metavar="SECONDS",
+                     help="when another run is writing into the output folder, wait at most "
+                          "this long for it (default: as long as it takes), then exit 2")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(fn=cmd_run)
     data = sub.add_parser("data", help="inspect a recording file (--data) without running")
