@@ -11,8 +11,28 @@ then reported as `crashed`. Time and memory limits are the cluster's own here (t
 """
 from __future__ import annotations
 
+import re
+
 from .cache import cell_key
+from .protocol import UsageError
 from .worker import failed, run_cell
+
+
+ADDRESS = re.compile(r"^(?:(tcp|tls|ucx|ws|wss|inproc)://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.-]+)"
+                     r":(\d{1,5})/?$")
+CONNECT_TIMEOUT_S = 5.0
+FORMS = "'local' (a LocalCluster here) or a scheduler address PROTOCOL://HOST:PORT " \
+        "(tcp://host:8786, tls://...) or HOST:PORT"
+
+
+def check_scheduler(scheduler) -> None:
+    """Refuse (UsageError naming the valid forms) a --scheduler that is not 'local' or an
+    address."""
+    if scheduler == "local" or not isinstance(scheduler, str):
+        return
+    m = ADDRESS.match(scheduler.strip())
+    if not m or not 0 < int(m.group(3)) < 65536:
+        raise UsageError(f"--scheduler {scheduler!r}: not a scheduler; give {FORMS}")
 
 
 def client_for(scheduler, jobs: int):
@@ -29,7 +49,21 @@ def client_for(scheduler, jobs: int):
             cluster = LocalCluster(n_workers=max(1, jobs), threads_per_worker=1, processes=True,
                                    dashboard_address=None)
         return Client(cluster), True
-    return Client(scheduler), True
+    check_scheduler(scheduler)
+    try:
+        return Client(scheduler.strip(), timeout=CONNECT_TIMEOUT_S), True
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise UsageError(f"--scheduler {scheduler}: no Dask scheduler answered within "
+                         f"{CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}: {exc}); start one "
+                         f"(`dask scheduler`) or give {FORMS}") from None
+
+
+def close(client) -> None:
+    """Close a client that `client_for` made, and its LocalCluster."""
+    cluster = getattr(client, "cluster", None)
+    client.close()
+    if cluster is not None:
+        cluster.close()
 
 
 def run(cells, scheduler, on_result, jobs: int = 2, on_start=None) -> None:
@@ -60,7 +94,4 @@ def run(cells, scheduler, on_result, jobs: int = 2, on_start=None) -> None:
         raise
     finally:
         if own:
-            cluster = getattr(client, "cluster", None)
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            close(client)

@@ -33,7 +33,7 @@ from pathlib import Path
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from . import __version__, cluster, data, io, locks, outputs, pool, schedules
+from . import __version__, cluster, data, io, locks, outputs, params, pool, schedules
 from .data import file_params_of
 from .loading import load_callable
 from .protocol import Cell, Protocol, UsageError
@@ -62,6 +62,15 @@ class RunResult:
 # cell_memory_gb) and the command line overrides both (--cell-timeout, --cell-memory).
 CELL_TIMEOUT_S = 3600.0
 CELL_MEMORY_GB = 6.0
+# below this a worker cannot even import its learner (an ImportError, not an out-of-memory)
+MIN_CELL_MEMORY_GB = 1.0
+
+
+def _finite_positive(value) -> bool:
+    import math
+
+    return isinstance(value, (int, float)) and not isinstance(value, bool) \
+        and math.isfinite(value) and value > 0
 
 
 class Interrupted(KeyboardInterrupt):
@@ -301,10 +310,14 @@ def prepare(protocol: Protocol, scale: str = "full", out_dir: str | Path = "resu
         raise UsageError(f"--jobs must be >= 1, got {jobs!r}")
     if not isinstance(seed, int) or seed < 0:
         raise UsageError(f"--seed must be a non-negative integer, got {seed!r}")
-    if cell_timeout_s is not None and cell_timeout_s <= 0:
-        raise UsageError(f"--cell-timeout must be > 0 seconds, got {cell_timeout_s}")
-    if cell_memory_gb is not None and cell_memory_gb <= 0:
-        raise UsageError(f"--cell-memory must be > 0 GB, got {cell_memory_gb}")
+    if cell_timeout_s is not None and not _finite_positive(cell_timeout_s):
+        raise UsageError(f"--cell-timeout must be a finite number of seconds > 0, got "
+                         f"{cell_timeout_s}")
+    if cell_memory_gb is not None and not _finite_positive(cell_memory_gb):
+        raise UsageError(f"--cell-memory must be a finite number of GB > 0, got {cell_memory_gb}")
+    if cell_memory_gb is not None and cell_memory_gb < MIN_CELL_MEMORY_GB:
+        raise UsageError(f"--cell-memory {cell_memory_gb:g} GB is less than a worker needs to "
+                         f"import the suite ({MIN_CELL_MEMORY_GB:g} GB at least)")
     out_dir = Path(out_dir)
     check_output(out_dir)
     cells = _with_file_digests(cells, file_params_of(load_callable(protocol.data)))
@@ -339,10 +352,12 @@ def reads_recording(protocol: Protocol) -> bool:
 
 def check_overrides(protocol: Protocol, scale: str, overrides: dict | None) -> None:
     """Refuse (UsageError) a parameter the protocol does not have at `scale` (`settable`): it
-    would be carried by every cell and read by nothing, a silent no-op."""
+    would be carried by every cell and read by nothing, a silent no-op; and a value of the
+    wrong type or range (`suite.params.check`)."""
     valid = settable(protocol, scale)
     unknown = [k for k in overrides or {} if k not in valid]
     if not unknown:
+        params.check(protocol, overrides)   # types and ranges (suite.params)
         return
     if data.DATA_PATH in unknown:
         raise UsageError(f"--data: protocol {protocol.id!r} reads no recording file (its data "

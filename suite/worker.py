@@ -54,6 +54,13 @@ def run_cell(cell: Cell):
                           **{"n_train": dict(cell.params).get("n_train"), **extra})
         except MemoryError as exc:
             return failed(cell, "out-of-memory", f"MemoryError: {exc}")
+        except ImportError as exc:
+            if "failed to map segment" in str(exc) or "Cannot allocate memory" in str(exc):
+                # a shared library that did not fit under the memory limit (--cell-memory)
+                return failed(cell, "out-of-memory", f"a module did not fit in the cell's "
+                              f"memory limit (--cell-memory): {type(exc).__name__}: {exc}")
+            return failed(cell, "error", f"{type(exc).__name__}: {exc}",
+                          traceback=traceback.format_exc(limit=-3))
         except Exception as exc:  # recorded, not raised: the sweep goes on
             return failed(cell, "error", f"{type(exc).__name__}: {exc}",
                           traceback=traceback.format_exc(limit=-3))

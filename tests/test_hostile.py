@@ -246,3 +246,62 @@ def test_a_held_folder_is_refused_after_wait_and_a_dead_holder_is_taken_over(tmp
     assert code == 0, err
     assert not stale.exists() and live.exists()
     assert (out / "fig-6.3a" / "results.csv").is_file()
+
+
+# ---- rows 4-6: every flag and value checked before any cell --------------------------------
+
+def run_inproc(*argv):
+    from suite.app import cli as app
+    return app.main(["run", *argv, "--scale", "smoke", "--quiet", "--no-cache"])
+
+
+@pytest.mark.parametrize("flag,match", [
+    (["--set", "nosuchkey=3"], "has no parameter 'nosuchkey'"),
+    (["--set", "n_test=abc"], 'n_test="abc" must be a positive integer'),
+    (["--set", "n_test=-5"], "n_test=-5 must be a positive integer"),
+    (["--set", "noise_deg=Infinity"], "noise_deg=Infinity must be a finite number >= 0"),
+    (["--set", "noise_deg=-1"], "noise_deg=-1 must be a finite number >= 0"),
+    (["--set", "robot=nosuch"], "must be a robot of `bodyschema robots`"),
+    (["--set", "robot=3"], "must be a robot"),
+    (["--set", "n_train=-100"], "n_train=-100 must be a positive integer"),
+    (["--set", "n_train=1.5"], "n_train=1.5 must be a positive integer"),
+    (["--set", 'splits=["nosuch"]'], "splits from extra, intra (not 'nosuch')"),
+    (["--set", "delta_deg=NaN"], "delta_deg=NaN must be a finite number > 0"),
+    (["--cell-timeout", "nan"], "--cell-timeout must be a finite number of seconds > 0"),
+    (["--cell-timeout", "inf"], "--cell-timeout must be a finite"),
+    (["--cell-memory", "nan"], "--cell-memory must be a finite number of GB > 0"),
+    (["--cell-memory", "inf"], "--cell-memory must be a finite"),
+    (["--cell-memory", "0.01"], "less than a worker needs"),
+    (["--wait", "nan"], "--wait must be a finite number"),
+    (["--scheduler", "foo"], "not a scheduler; give 'local'"),
+    (["--scheduler", "tcp://host:99999"], "not a scheduler"),
+])
+def test_bad_flags_and_values_exit_2_before_any_cell(flag, match, tmp_path, capsys,
+                                                      monkeypatch):
+    from suite import pool
+    monkeypatch.setattr(pool, "run", lambda *a, **k: pytest.fail("a cell ran"))
+    assert run_inproc("fig-6.3a", "--out", str(tmp_path / "out"), *flag) == 2
+    err = capsys.readouterr().err
+    assert match in err and "Traceback" not in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_every_protocols_own_values_pass_the_declared_types():
+    from suite import params
+    for pid, proto in protocols.available().items():
+        for sc in proto.scales.values():
+            names = {*proto.fixed, *sc.fixed, *sc.grid, *(k for v in sc.variants for k in v)}
+            for name in names - {"learner"}:
+                for value in params.declared_values(proto, name):
+                    params.check(proto, {name: value})   # raises if a rule is too strict
+
+
+def test_an_unreachable_scheduler_is_refused_within_10_s(tmp_path):
+    pytest.importorskip("distributed")
+    t0 = time.monotonic()
+    code, _, err = cli(["run", *SMOKE, "--out", str(tmp_path / "out"), "--scheduler",
+                        "tcp://127.0.0.1:1"], tmp_path / "cache")
+    took = time.monotonic() - t0
+    assert code == 2 and "no Dask scheduler answered" in err and "Traceback" not in err, err
+    assert took < 10.0, took
+    assert not (tmp_path / "out" / "fig-6.3a").exists()

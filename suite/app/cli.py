@@ -97,14 +97,16 @@ def cmd_run(args) -> int:
     own = runner.shares(targets, args.scale, overrides) if len(targets) > 1 else [overrides]
     plans = [runner.prepare(proto, **{**common, "overrides": mine or None})
              for proto, mine in zip(targets, own)]
+    from .. import cluster, locks
+
+    client = None
     if args.scheduler:
+        cluster.check_scheduler(args.scheduler)
         try:
             import distributed  # noqa: F401
         except ImportError:
             raise UsageError("--scheduler needs dask's distributed package: "
                              "pip install -e '.[dask]'") from None
-    from .. import locks
-
     cache = None if args.no_cache else _cache()
     try:
         # one writer per output folder: a second run waits (at most --wait seconds)
@@ -114,10 +116,17 @@ def cmd_run(args) -> int:
         if cache is not None:
             cache.close()
         raise
+    try:   # the scheduler must answer before any cell (within cluster.CONNECT_TIMEOUT_S)
+        client = cluster.client_for(args.scheduler, args.jobs)[0] if args.scheduler else None
+    except BaseException:
+        lock.__exit__(None, None, None)
+        if cache is not None:
+            cache.close()
+        raise
     try:
         if len(plans) == 1:
             results = [runner.run_plan(plans[0], progress=not args.quiet, cache=cache,
-                                       scheduler=args.scheduler)]
+                                       scheduler=client)]
             _report(results[0])
         else:
             # one stream of all the protocols' cells, each protocol's outputs written (and
@@ -125,12 +134,14 @@ def cmd_run(args) -> int:
             with _bar(sum(len(p.cells) for p in plans), "all protocols",
                       not args.quiet) as overall:
                 results = runner.run_many(plans, jobs=args.jobs, cache=cache,
-                                          scheduler=args.scheduler, bar=overall,
+                                          scheduler=client, bar=overall,
                                           on_done=_report)
     except runner.Interrupted as exc:
         print(f"bodyschema: {exc}", file=sys.stderr)
         return 130
     finally:
+        if client is not None:
+            cluster.close(client)
         lock.__exit__(None, None, None)
         if cache is not None:
             cache.close()

@@ -1,0 +1,151 @@
+"""Types and ranges of `--set` values, checked before any cell runs (`check`, called by
+`runner.check_overrides`).
+
+Two sources, no per-protocol code:
+- KINDS, declared here by parameter name, for the names that mean the same in every protocol:
+  robots (a name of the catalogue or an MJCF file), sizes (positive integers), noise levels and
+  angles (finite numbers, non-negative or positive), seeds and counts;
+- the protocol's own values of a parameter (its fixed parameters, grid and variants at every
+  scale) for every other name: a value must have their type (an integer where they are
+  integers, a finite number where they are numbers, a bool, a string, a list), and `splits`
+  must come from the splits the protocol names.
+A parameter the protocol does not give a value (a data function's optional one, a schedule's
+option) is checked by KINDS when it is declared there, else left to the data function."""
+from __future__ import annotations
+
+import math
+from numbers import Real
+
+from .protocol import UsageError
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, Real) and not isinstance(v, bool)
+
+
+def positive_int(v):
+    if not _is_int(v) or v <= 0:
+        return "a positive integer"
+
+
+def non_negative_int(v):
+    if not _is_int(v) or v < 0:
+        return "an integer >= 0"
+
+
+def finite_non_negative(v):
+    if not _is_num(v) or not math.isfinite(v) or v < 0:
+        return "a finite number >= 0"
+
+
+def finite_positive(v):
+    if not _is_num(v) or not math.isfinite(v) or v <= 0:
+        return "a finite number > 0"
+
+
+def finite(v):
+    if not _is_num(v) or not math.isfinite(v):
+        return "a finite number"
+
+
+def robot(v):
+    import robots
+
+    names = ", ".join(robots.available())
+    if not isinstance(v, str) or not v:
+        return f"a robot: one of {names}, or the path of an MJCF file"
+    try:
+        robots.load(v)
+    except robots.RobotError as exc:
+        return f"a robot of `bodyschema robots` or an MJCF file with a site 'ee' ({exc})"
+
+
+KINDS = {
+    "robot": robot, "start_robot": robot,
+    **dict.fromkeys(("n_train", "n_test", "n_total", "n_grid", "n_path", "nodes_per_dim",
+                     "batch_size", "n_checkpoints", "probe_n", "samples_per_period",
+                     "max_gaussians", "samples_per_gaussian", "max_eval", "substeps",
+                     "overview_samples", "every", "ik_iter"), positive_int),
+    **dict.fromkeys(("noise_deg", "noise_pct", "tool_mm", "tool_mass", "tool_length",
+                     "link_mm", "time_budget_s", "start_s"), finite_non_negative),
+    **dict.fromkeys(("delta_deg", "extra_delta_deg", "span_deg", "grid_deg", "period_s",
+                     "length_s", "radius_mm", "periods"), finite_positive),
+    "chain_seed": non_negative_int,
+}
+
+
+def declared_values(protocol, name: str) -> list:
+    """Every value the protocol gives parameter `name`, at any scale."""
+    out = []
+    if name in protocol.fixed:
+        out.append(protocol.fixed[name])
+    for sc in protocol.scales.values():
+        if name in sc.fixed:
+            out.append(sc.fixed[name])
+        out += list(sc.grid.get(name, ()))
+        out += [v[name] for v in sc.variants if name in v]
+    return out
+
+
+def _like(values: list):
+    """A check that a value has the type of the protocol's own `values`, or None."""
+    values = [v for v in values if v is not None]
+    if not values:
+        return None
+    if all(isinstance(v, bool) for v in values):
+        return lambda v: None if isinstance(v, bool) else "true or false"
+    if all(_is_int(v) for v in values):
+        return lambda v: None if _is_int(v) else "an integer"
+    if all(_is_num(v) for v in values):
+        return finite
+    if all(isinstance(v, str) for v in values):
+        return lambda v: None if isinstance(v, str) else "a string"
+    if all(isinstance(v, (list, tuple)) for v in values):
+        return lambda v: None if isinstance(v, (list, tuple)) else "a list ([...])"
+    return None
+
+
+def _splits(protocol):
+    names = sorted({s for v in declared_values(protocol, "splits") if isinstance(v, (list, tuple))
+                    for s in v if isinstance(s, str)})
+    if not names:
+        return None
+
+    def check(v):
+        if not isinstance(v, (list, tuple)) or not v or not all(isinstance(s, str) for s in v):
+            return f"a non-empty list of splits from {', '.join(names)}"
+        bad = [s for s in v if s not in names]
+        if bad:
+            return f"splits from {', '.join(names)} (not {', '.join(map(repr, bad))})"
+    return check
+
+
+def check(protocol, overrides: dict | None) -> None:
+    """Refuse (UsageError naming the parameter, the value and what it must be) an override of
+    the wrong type or out of range."""
+    problems = []
+    for name, value in (overrides or {}).items():
+        if value is None and None in declared_values(protocol, name):
+            continue
+        if name == "splits":
+            rule = _splits(protocol)
+        else:
+            rule = KINDS.get(name) or _like(declared_values(protocol, name))
+        why = rule(value) if rule else None
+        if why:
+            problems.append(f"{name}={_show(value)} must be {why}")
+    if problems:
+        raise UsageError(f"--set: protocol {protocol.id!r}: " + "; ".join(problems))
+
+
+def _show(value) -> str:
+    import json
+
+    try:
+        return json.dumps(list(value) if isinstance(value, tuple) else value)
+    except (TypeError, ValueError):
+        return repr(value)
