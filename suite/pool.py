@@ -38,8 +38,28 @@ def _limit_memory(gb: float | None) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
 
 
+STARTED = "started"   # a worker's word that it has a cell: its time limit runs from here
+START_LIMIT_S = 300.0  # a worker that takes longer to start and take its cell has crashed
+
+
+def _warm_up(cell) -> None:
+    """Import the modules of the cell's data function and learner: the worker's start-up, not
+    the cell's time (its failures are the cell's, raised again when it runs)."""
+    import importlib
+
+    import learners
+
+    with contextlib.suppress(Exception):
+        importlib.import_module(cell.data.partition(":")[0])
+    with contextlib.suppress(Exception):
+        learners.resolve(learners.parse_spec(cell.learner).name)
+
+
 def _worker(conn) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C stops
+    # a process group of its own: a timed-out cell is killed with every process it started
+    with contextlib.suppress(OSError):
+        os.setpgid(0, 0)
     while True:
         try:
             job = conn.recv()
@@ -48,6 +68,8 @@ def _worker(conn) -> None:
         if job is None:
             return
         cell, memory_gb = job
+        _warm_up(cell)
+        conn.send(STARTED)
         try:
             _limit_memory(memory_gb)
             result = run_cell(cell)
@@ -73,6 +95,7 @@ class _Slot:
     cell: object = None
     timeout_s: float | None = None
     deadline: float = float("inf")
+    started: bool = False
 
 
 @contextlib.contextmanager
@@ -101,10 +124,29 @@ def _start(ctx) -> _Slot:
 
 
 def _stop(slot: _Slot) -> None:
+    """Kill the worker and every process of its group (a plug-in's children included)."""
+    pid = slot.process.pid
     if slot.process.is_alive():
         slot.process.kill()
+    _kill_group(pid)
     slot.process.join(timeout=5)
     slot.conn.close()
+
+
+def _kill_group(pid) -> None:
+    """SIGKILL to the process group `pid` leads (a worker's, `os.setpgid` in `_worker`), never
+    to this process's own group."""
+    if not pid:
+        return
+    try:
+        if os.getpgid(pid) != pid:
+            return
+    except ProcessLookupError:
+        pass   # the leader is gone; its group may live on
+    if pid == os.getpgrp():
+        return
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(pid, signal.SIGKILL)
 
 
 def _death(code) -> str:
@@ -168,7 +210,8 @@ def run(cells, jobs: int, on_result, limits=None, on_start=None) -> None:
                         slots[i] = slot = _replace(ctx, slot)
                         slot.conn.send((cell, memory_gb))
                     slot.cell, slot.timeout_s = cell, timeout_s
-                    slot.deadline = time.monotonic() + timeout_s if timeout_s else float("inf")
+                    # until the worker says it has the cell: the time to start, not the cell's
+                    slot.deadline, slot.started = time.monotonic() + START_LIMIT_S, False
                     if on_start is not None:
                         on_start(cell)
             busy = [s for s in slots if s.cell is not None]
@@ -182,6 +225,11 @@ def run(cells, jobs: int, on_result, limits=None, on_start=None) -> None:
                         result = slot.conn.recv()
                     except (EOFError, OSError):
                         result = None
+                    if isinstance(result, str) and result == STARTED:   # the cell's clock starts now
+                        slot.started = True
+                        slot.deadline = (time.monotonic() + slot.timeout_s if slot.timeout_s
+                                         else float("inf"))
+                        continue
                     if result is not None:
                         cell, slot.cell = slot.cell, None
                         on_result(cell, result)
@@ -193,10 +241,12 @@ def run(cells, jobs: int, on_result, limits=None, on_start=None) -> None:
                     on_result(cell, failed(cell, "crashed",
                                            f"the cell's process died ({_death(code)})"))
                 elif time.monotonic() > slot.deadline:
-                    cell, timeout_s = slot.cell, slot.timeout_s
+                    cell, timeout_s, started = slot.cell, slot.timeout_s, slot.started
                     slots[i] = _replace(ctx, slot)
                     on_result(cell, failed(cell, "timeout", f"the cell ran longer than its limit "
-                                           f"of {timeout_s:g} s (--cell-timeout)"))
+                                           f"of {timeout_s:g} s (--cell-timeout)") if started
+                              else failed(cell, "crashed", f"its worker did not start within "
+                                          f"{START_LIMIT_S:g} s"))
     except BaseException:
         _stop_all()  # an interrupt: the running cells are lost, the finished ones are kept
         raise

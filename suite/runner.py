@@ -178,6 +178,9 @@ def check_output(out_dir: Path) -> None:
     out_dir = Path(out_dir)
     probe = out_dir
     while not probe.exists():
+        if probe.is_symlink():
+            raise UsageError(f"output folder {out_dir}: {probe} is a broken symbolic link (to "
+                             f"{os.readlink(probe)}, which does not exist)")
         probe = probe.parent
     if not probe.is_dir():
         raise UsageError(f"output folder {out_dir}: {probe} is a file, not a folder")

@@ -68,7 +68,19 @@ def check_learner(protocol, spec: str) -> None:
     """Refuse, before any cell runs, a learner spec that cannot run on `protocol`: a bad name,
     parameter or value (the learner's own constraints), an online protocol without
     partial_fit, inputs or targets of another kind than the learner declares, a fill word the
-    protocol's data does not measure."""
+    protocol's data does not measure; a plug-in whose import or __init__ raises."""
+    from .protocol import UsageError
+
+    try:
+        _check_learner(protocol, spec)
+    except (UsageError, learners.LearnerError):
+        raise
+    except Exception as exc:  # noqa: BLE001 - a plug-in's own failure, named
+        raise UsageError(f"learner {spec!r} cannot be created: {type(exc).__name__}: {exc} "
+                         "(raised by the learner's module or __init__)") from None
+
+
+def _check_learner(protocol, spec: str) -> None:
     from .loading import load_callable
     from .protocol import UsageError
 
@@ -120,8 +132,21 @@ def evaluate(predict, data: Data, record: bool):
         t0 = time.perf_counter()
         P = np.asarray(predict(test.X), float)
         predict_s = time.perf_counter() - t0
-        if P.shape != test.truth.shape and P.size == test.truth.size:
-            P = P.reshape(test.truth.shape)  # (n, 1) for one output, or a flat (n * k,)
+        n = len(test.truth)
+        if P.shape != test.truth.shape:
+            if P.ndim == 0 or P.shape[0] != n or P.size != test.truth.size:
+                # never reshaped into place: a (k, n) or flat (n * k,) array is not (n, k)
+                want = (n, *test.truth.shape[1:]) if test.truth.ndim > 1 else (n,)
+                out[split] = (error_stats(np.full(n, np.nan)), predict_s, {
+                    "status": "invalid", "error": f"predictions of shape {P.shape}; expected "
+                    f"{want} (n_samples, n_outputs)" + (" or (n_samples, 1)" if len(want) == 1
+                                                        else "")})
+                if record:
+                    arrays[split] = {"X": test.X, "truth": test.truth,
+                                     "pred": np.full(test.truth.shape, np.nan),
+                                     "err": np.full(n, np.nan)}
+                continue
+            P = P.reshape(test.truth.shape)  # the same samples: (n, 1) for one output
         err = data.errors(P, test.truth)
         finite = np.isfinite(P)
         if finite.all():
@@ -147,7 +172,8 @@ VERDICTS = {"ok": {},
 def _rows(data: Data, evaluated: dict, n_seen: int, fit_s: float, columns: dict) -> list[dict]:
     return [{"split": split, "n_train": n_seen, "quantity": data.quantity, "unit": data.unit,
              **stats, "noise": data.noise, "range": data.range, "fit_s": fit_s,
-             "predict_s": predict_s, **columns, **data.columns, **VERDICTS[verdict]}
+             "predict_s": predict_s, **columns, **data.columns,
+             **(VERDICTS[verdict] if isinstance(verdict, str) else verdict)}
             for split, (stats, predict_s, verdict) in evaluated.items()]
 
 

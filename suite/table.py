@@ -112,6 +112,21 @@ def read_run(folder: Path) -> tuple[pd.DataFrame, dict]:
         manifest = json.loads(man.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise UsageError(f"{man} is not valid JSON: {exc}") from None
+    # what the summary reads of it (suite.outputs.summary_markdown), and the checks below
+    shape = {"scale": str, "seed": int, "cells": int, "failed_cells": int, "command": str,
+             "timings_s": dict, "rows": int, "columns": list}
+    if not isinstance(manifest, dict):
+        raise UsageError(f"{man} is not a manifest of a run: a JSON object was expected, "
+                         f"got {type(manifest).__name__}; rerun the protocol")
+    wrong = [k for k, kind in shape.items() if not isinstance(manifest.get(k), kind)
+             or isinstance(manifest.get(k), bool)]
+    total = manifest.get("timings_s", {}).get("total") if isinstance(
+        manifest.get("timings_s"), dict) else None
+    if not wrong and (not isinstance(total, (int, float)) or isinstance(total, bool)):
+        wrong = ["timings_s.total"]
+    if wrong:
+        raise UsageError(f"{man} is not a manifest of a run: {', '.join(wrong)} missing or of "
+                         "the wrong type; rerun the protocol")
     try:
         table = pd.read_csv(csv, keep_default_na=False, na_values=[""])
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:

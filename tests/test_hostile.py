@@ -305,3 +305,149 @@ def test_an_unreachable_scheduler_is_refused_within_10_s(tmp_path):
     assert code == 2 and "no Dask scheduler answered" in err and "Traceback" not in err, err
     assert took < 10.0, took
     assert not (tmp_path / "out" / "fig-6.3a").exists()
+
+
+# ---- row 7: the timeout clock starts when the cell starts ----------------------------------
+
+def test_worker_start_up_is_not_charged_to_the_next_cell(tmp_path):
+    # the first cell (300 samples) hangs and times out; its replacement worker's start-up
+    # (importing numpy, MuJoCo, scikit-learn) must not count against the next cells
+    spec = "tests.hostile_plugins:Sleepy:at=300,long_s=60.0,short_s=1.5"
+    code, _, err = cli(["run", *SMOKE, "--out", str(tmp_path / "out"), "--no-cache",
+                        "--cell-timeout", "2.5", "--learner", spec], tmp_path / "cache")
+    table = pd.read_csv(tmp_path / "out" / "fig-6.3a" / "results.csv")
+    status = dict(zip(table["n_train"], table["status"]))
+    assert status == {300: "timeout", 729: "ok", 2187: "ok"}, (status, err)
+    assert code == 1
+
+
+# ---- row 10: plug-in side effects ----------------------------------------------------------
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state not in ("Z", "X")
+
+
+def test_a_timed_out_cells_child_processes_are_killed(tmp_path):
+    pidfile = tmp_path / "pids"
+    code, _, err = cli(["run", *SMOKE, "--out", str(tmp_path / "out"), "--no-cache",
+                        "--cell-timeout", "3", "--learner", "tests.hostile_plugins:Spawner"],
+                       tmp_path / "cache", HOSTILE_PIDFILE=str(pidfile))
+    pids = [int(p) for p in pidfile.read_text().split()]
+    assert len(pids) == 3 and code == 1, err
+    time.sleep(0.5)
+    assert not [p for p in pids if _alive(p)], "a plug-in's child outlived its cell's timeout"
+
+
+@pytest.mark.parametrize("spec,shape", [("tests.hostile_plugins:Transposed", "(3, 100)"),
+                                        ("tests.hostile_plugins:Flat", "(300,)")])
+def test_predictions_of_another_shape_are_an_invalid_cell(spec, shape):
+    from suite.worker import run_cell
+    cell = protocols.get("fig-6.3a").cells("smoke", learners=[spec])[0]
+    _, rows, _ = run_cell(cell)
+    assert {r["status"] for r in rows} == {"invalid"}
+    assert all(f"predictions of shape {shape}; expected (100, 3)" in r["error"] for r in rows)
+    assert all(r["mean"] != r["mean"] for r in rows)       # no statistics of reshaped numbers
+
+
+# ---- row 8: cache commands that always work ------------------------------------------------
+
+def test_cache_info_reports_damage_and_clear_removes_whatever_is_there(tmp_path):
+    cache = tmp_path / "cache"
+    code, _, err = cli(["run", *SMOKE, "--out", str(tmp_path / "out")], cache)
+    assert code == 0, err
+    entries = sorted((cache / "cells").glob("*/*.cell"))
+    entries[0].write_bytes(b"garbage")                       # a damaged entry
+    (cache / "cache.db").write_bytes(b"not an sqlite file")  # a damaged old-format index
+    (cache / "ab").mkdir()
+    (cache / "ab" / "cd.val").write_bytes(b"x" * 1000)      # its orphaned value files
+    code, out, err = cli(["cache", "info"], cache)
+    assert code == 0 and "Traceback" not in err, err
+    assert f"{len(entries) - 1} cells" in out and "damaged: 1 entries" in out
+    assert "old-format index cache.db" in out
+    code, out, err = cli(["cache", "clear"], cache)
+    assert code == 0 and "Traceback" not in err, err
+    assert sorted(p.name for p in cache.iterdir()) == ["key"]
+    code, out, _ = cli(["cache", "info"], cache)
+    assert code == 0 and "0 cells" in out and "damaged" not in out
+
+
+def test_a_read_only_cache_folder_is_refused_with_the_reason(tmp_path):
+    if os.getuid() == 0:
+        pytest.skip("root writes into read-only folders")
+    cache = tmp_path / "ro"
+    cache.mkdir(mode=0o500)
+    code, _, err = cli(["run", *SMOKE, "--out", str(tmp_path / "out")], cache)
+    assert code == 2 and "is not writable" in err and "Traceback" not in err
+
+
+# ---- row 9: tracebacks instead of rc 2 -----------------------------------------------------
+
+def test_a_plugin_raising_in_init_exits_2(tmp_path, capsys):
+    assert run_inproc("fig-6.3a", "--out", str(tmp_path / "out"),
+                      "--learner", "tests.hostile_plugins:RaisesInInit") == 2
+    err = capsys.readouterr().err
+    assert "cannot be created: RuntimeError: this plug-in cannot be built" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_dangling_symlink_out_exits_2_before_any_cell(tmp_path, capsys, monkeypatch):
+    from suite import pool
+    monkeypatch.setattr(pool, "run", lambda *a, **k: pytest.fail("a cell ran"))
+    link = tmp_path / "out"
+    link.symlink_to(tmp_path / "nowhere" / "x")
+    assert run_inproc("fig-6.3a", "--out", str(link)) == 2
+    assert "is a broken symbolic link" in capsys.readouterr().err
+    assert run_inproc("fig-6.3a", "--out", str(link / "deeper")) == 2
+
+
+@pytest.mark.parametrize("text,match", [("[1, 2, 3]", "not an object with a list 'claims'"),
+                                        ("{}", "not an object with a list 'claims'"),
+                                        ('{"claims": [{"id": "a", "learner": "x", '
+                                         '"criterion": "c"}]}', "has no 'reproduced'"),
+                                        ('{"claims": [7]}', "claim 0 is not an object")])
+def test_a_claims_file_of_the_wrong_shape_exits_2(text, match, tmp_path, capsys):
+    from suite.app import cli as app
+    (tmp_path / "fig-6.3a").mkdir()
+    (tmp_path / "fig-6.3a" / "claims.json").write_text(text)
+    assert app.main(["report", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert match in err and "Traceback" not in err
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    out = tmp_path_factory.mktemp("finished")
+    code, _, err = cli(["run", *SMOKE, "--out", str(out), "--no-cache"], out / "cache")
+    assert code == 0, err
+    return out
+
+
+@pytest.mark.parametrize("text,match", [("[1, 2, 3]", "a JSON object was expected"),
+                                        ("{}", "missing or of the wrong type"),
+                                        ('{"scale": 3}', "scale")])
+def test_a_manifest_of_the_wrong_shape_exits_2(text, match, finished, tmp_path, capsys):
+    import shutil
+
+    from suite.app import cli as app
+    out = tmp_path / "run"
+    shutil.copytree(finished / "fig-6.3a", out / "fig-6.3a")
+    (out / "fig-6.3a" / "manifest.json").write_text(text)
+    assert app.main(["plot", "fig-6.3a", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert match in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("kind", ["fifo", "zero"])
+def test_a_fifo_or_a_device_as_data_exits_2(kind, tmp_path, capsys):
+    if kind == "fifo":
+        path = tmp_path / "pipe"
+        os.mkfifo(path)
+    else:
+        path = Path("/dev/zero")
+    assert run_inproc("table-7.2", "--out", str(tmp_path / "out"), "--data", str(path)) == 2
+    err = capsys.readouterr().err
+    assert ("a FIFO (named pipe)" if kind == "fifo" else "is a device") in err

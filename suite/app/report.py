@@ -12,6 +12,38 @@ from ..outputs import VERDICT, format_value, readings_table
 from ..protocol import UsageError
 
 
+CLAIM_KEYS = {"id": str, "learner": str, "criterion": str}
+
+
+def read_claims(path: Path, pid: str) -> dict:
+    """The claims file of a run, checked for its shape: an object with a list `claims` of
+    objects, each with the strings id, learner, criterion and `reproduced` true, false or null;
+    anything else (valid JSON of another shape included) is a UsageError naming the file."""
+    def bad(why: str):
+        return UsageError(f"{path} is not a claims file of a run ({why}); rerun `bodyschema run "
+                          f"{pid}` or `bodyschema plot {pid}`")
+    try:
+        data = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise bad(f"{type(exc).__name__}: {exc}") from None
+    except OSError as exc:
+        raise bad(f"cannot be read: {exc.strerror}") from None
+    if not isinstance(data, dict) or not isinstance(data.get("claims"), list):
+        raise bad("not an object with a list 'claims'")
+    for i, c in enumerate(data["claims"]):
+        if not isinstance(c, dict):
+            raise bad(f"claim {i} is not an object")
+        for key, kind in CLAIM_KEYS.items():
+            if not isinstance(c.get(key), kind):
+                raise bad(f"claim {i} has no {key!r} string")
+        if "reproduced" not in c or c["reproduced"] not in (True, False, None) \
+                or isinstance(c["reproduced"], (int, float)) and not isinstance(c["reproduced"], bool):
+            raise bad(f"claim {i} has no 'reproduced' (true, false or null)")
+    if "scale" in data and not isinstance(data["scale"], str):
+        raise bad("'scale' is not a string")
+    return data
+
+
 def reproduction_report(out_dir) -> str:
     """Markdown over every protocol's claims.json under out_dir: verdicts and measured values."""
     out_dir = Path(out_dir)
@@ -25,13 +57,7 @@ def reproduction_report(out_dir) -> str:
         if not path.is_file():
             head.append(f"| {pid} | {known[pid].thesis_ref} | not run | – |")
             continue
-        try:
-            data = json.loads(path.read_text())
-            data["claims"]
-        except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError) as exc:
-            raise UsageError(f"{path} is not a claims file of a run ({type(exc).__name__}: "
-                             f"{exc}); rerun `bodyschema run {pid}` or `bodyschema plot {pid}`") \
-                from None
+        data = read_claims(path, pid)
         claims = data["claims"]
         primary = [c for c in claims if c.get("reading", "primary") == "primary"]
         variants = [c for c in claims if c.get("reading", "primary") != "primary"]
@@ -74,7 +100,7 @@ def gallery(out_dir) -> str:
         parts += [f"![{pid} {p.stem}]({pid}/{p.name})" for p in pngs]
         claims_path = folder / "claims.json"
         if claims_path.is_file():
-            data = json.loads(claims_path.read_text())
+            data = read_claims(claims_path, pid)
             claims = data["claims"]
             n_yes = sum(c["reproduced"] is True for c in claims)
             parts += ["", f"Scale `{data.get('scale', '?')}`: {n_yes}/{len(claims)} claims "
