@@ -137,7 +137,7 @@ def _stream(cells, jobs: int, on_cell, cache, scheduler, bar, limits, on_start=N
         if not todo:
             pass
         elif scheduler is not None:
-            cluster.run(todo, scheduler, on_result, jobs, on_start and started)
+            cluster.run(todo, scheduler, on_result, jobs, on_start and started, limits)
         else:
             pool.run(todo, jobs, on_result, limits, on_start and started)
     except KeyboardInterrupt:

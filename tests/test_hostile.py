@@ -1,6 +1,7 @@
 """Hostile files and shared machines (issue 27): a cache that cannot run code, no shadowing of
 modules by the working folder, whole output under concurrency, every flag checked before any
 cell, limits that hold. One test (or a few) per row of the issue's table."""
+import contextlib
 import json
 import os
 import pickle
@@ -451,3 +452,54 @@ def test_a_fifo_or_a_device_as_data_exits_2(kind, tmp_path, capsys):
     assert run_inproc("table-7.2", "--out", str(tmp_path / "out"), "--data", str(path)) == 2
     err = capsys.readouterr().err
     assert ("a FIFO (named pipe)" if kind == "fifo" else "is a device") in err
+
+
+# ---- row 6: Dask: the cell limits hold on a cluster too ------------------------------------
+
+def test_cell_limits_hold_on_a_dask_cluster(tmp_path):
+    pytest.importorskip("distributed")
+    from distributed import Client, LocalCluster
+
+    from suite import runner
+    proto = protocols.get("fig-6.3a")
+    hang = "tests.hostile_plugins:Sleepy:at=300,long_s=600.0,short_s=0.1"
+    hungry = "tests.plugins:HungryLearner:gb=3,limit=1000"
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        t0 = time.monotonic()
+        res = runner.run(proto, scale="smoke", out_dir=tmp_path / "a", progress=False,
+                         learners=[hang, hungry], cell_timeout_s=4, cell_memory_gb=2,
+                         scheduler=client)
+        took = time.monotonic() - t0
+        # the one worker is free again: a next run on the cluster does not hang
+        again = runner.run(proto, scale="smoke", out_dir=tmp_path / "b", progress=False,
+                           learners=["kbm-llms"], scheduler=client)
+    status = {(r["learner"], r["n_train"]): r["status"] for r in res.table.to_dict("records")}
+    assert status[(hang, 300)] == "timeout" and status[(hang, 729)] == "ok", status
+    assert status[(hungry, 2187)] == "out-of-memory" and status[(hungry, 300)] == "ok", status
+    assert took < 120 and again.ok
+
+
+def test_something_else_listening_is_not_taken_for_a_scheduler(tmp_path):
+    pytest.importorskip("distributed")
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+
+    def garbage():
+        with contextlib.suppress(OSError):
+            while True:
+                conn, _ = server.accept()
+                conn.sendall(b"\xff" * 64)
+                conn.close()
+
+    threading.Thread(target=garbage, daemon=True).start()
+    try:
+        code, _, err = cli(["run", *SMOKE, "--out", str(tmp_path / "out"), "--scheduler",
+                            f"tcp://127.0.0.1:{server.getsockname()[1]}"], tmp_path / "cache")
+    finally:
+        server.close()
+    assert code == 2 and "--scheduler" in err and "Traceback" not in err, err
