@@ -55,11 +55,74 @@ def _warm_up(cell) -> None:
         learners.resolve(learners.parse_spec(cell.learner).name)
 
 
-def _worker(conn) -> None:
+LOG_LIMIT = 1 << 20   # a cell's output kept on disk (bytes; beyond, it starts over: checked
+#                       every 50 ms, so the file stays within what the cell writes in that time)
+LOG_TAIL = 4096       # the last bytes of a cell's output shown on the terminal
+
+
+class _Output:
+    """The worker's stdout and stderr (file descriptors 1 and 2, so C libraries and child
+    processes too) go to its log file, kept under LOG_LIMIT bytes by a watchdog thread; after
+    each cell the last LOG_TAIL bytes, if any, are shown on the terminal under the cell's name.
+    A plug-in printing forever costs a bounded file and a bounded message."""
+
+    def __init__(self, path: str):
+        import threading
+
+        self.path = path
+        self.terminal = os.dup(2)
+        self.fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_APPEND, 0o600)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.dup2(self.fd, 1)
+        os.dup2(self.fd, 2)
+        self.dropped = 0
+        threading.Thread(target=self._watch, daemon=True).start()
+
+    def _watch(self) -> None:
+        while True:
+            time.sleep(0.05)
+            with contextlib.suppress(OSError):
+                size = os.fstat(self.fd).st_size
+                if size > LOG_LIMIT:
+                    os.ftruncate(self.fd, 0)
+                    self.dropped += size
+
+    def begin(self) -> None:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.ftruncate(self.fd, 0)
+        self.dropped = 0
+
+    def end(self, cell) -> None:
+        with contextlib.suppress(Exception):
+            sys.stdout.flush()
+            sys.stderr.flush()
+            text, total = tail(self.path)
+            total += self.dropped
+            if text:
+                more = f", the last {len(text)} of {total} bytes" if total > len(text) else ""
+                os.write(self.terminal, f"bodyschema: output of {cell.describe()}{more}:\n"
+                         .encode() + text + (b"" if text.endswith(b"\n") else b"\n"))
+
+
+def tail(path) -> tuple[bytes, int]:
+    """(the last LOG_TAIL bytes of the file at `path`, its size); (b"", 0) if unreadable."""
+    try:
+        with open(path, "rb") as fh:
+            size = os.fstat(fh.fileno()).st_size
+            fh.seek(max(0, size - LOG_TAIL))
+            return fh.read(LOG_TAIL), size
+    except OSError:
+        return b"", 0
+
+
+def _worker(conn, log_path=None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C stops
     # a process group of its own: a timed-out cell is killed with every process it started
     with contextlib.suppress(OSError):
         os.setpgid(0, 0)
+    output = _Output(log_path) if log_path else None
     while True:
         try:
             job = conn.recv()
@@ -69,6 +132,8 @@ def _worker(conn) -> None:
             return
         cell, memory_gb = job
         _warm_up(cell)
+        if output is not None:
+            output.begin()
         conn.send(STARTED)
         try:
             _limit_memory(memory_gb)
@@ -81,6 +146,8 @@ def _worker(conn) -> None:
                             f"{traceback.format_exc(limit=-3)}")
         finally:
             _limit_memory(None)
+        if output is not None:
+            output.end(cell)
         try:
             conn.send(result)
         except MemoryError:
@@ -96,6 +163,7 @@ class _Slot:
     timeout_s: float | None = None
     deadline: float = float("inf")
     started: bool = False
+    log: str = ""
 
 
 @contextlib.contextmanager
@@ -114,23 +182,50 @@ def safe_path():
             os.environ["PYTHONSAFEPATH"] = before
 
 
+_LOGS: list = []   # this process's folder of worker logs (removed at exit)
+
+
+def _log_path() -> str:
+    import shutil
+    import tempfile
+
+    if not _LOGS:
+        _LOGS.append(tempfile.mkdtemp(prefix="bodyschema-logs-"))
+        atexit.register(shutil.rmtree, _LOGS[0], True)
+    fd, path = tempfile.mkstemp(dir=_LOGS[0], prefix="worker-", suffix=".log")
+    os.close(fd)
+    return path
+
+
 def _start(ctx) -> _Slot:
     parent, child = ctx.Pipe()
-    proc = ctx.Process(target=_worker, args=(child,), daemon=True)
+    log = _log_path()
+    proc = ctx.Process(target=_worker, args=(child, log), daemon=True)
     with safe_path():
         proc.start()
     child.close()
-    return _Slot(proc, parent)
+    return _Slot(proc, parent, log=log)
 
 
 def _stop(slot: _Slot) -> None:
-    """Kill the worker and every process of its group (a plug-in's children included)."""
+    """Kill the worker and every process of its group (a plug-in's children included); the
+    end of the output of the cell it had (a timeout, a crash) is shown on the terminal."""
     pid = slot.process.pid
     if slot.process.is_alive():
         slot.process.kill()
     _kill_group(pid)
     slot.process.join(timeout=5)
     slot.conn.close()
+    if slot.log:
+        text, total = tail(slot.log) if slot.cell is not None else (b"", 0)
+        if text:
+            more = f", the last {len(text)} of {total} bytes" if total > len(text) else ""
+            with contextlib.suppress(OSError):
+                sys.stderr.flush()
+                os.write(2, f"bodyschema: output of {slot.cell.describe()}{more}:\n".encode()
+                         + text + (b"" if text.endswith(b"\n") else b"\n"))
+        with contextlib.suppress(OSError):
+            os.unlink(slot.log)
 
 
 def _kill_group(pid) -> None:

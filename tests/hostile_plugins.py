@@ -55,3 +55,20 @@ class Spawner(_Mean):
             fh.write(f"{child.pid}\n")
         time.sleep(300)
         return super().fit(X, y)
+
+
+class Chatty(_Mean):
+    """Prints as fast as it can for `seconds` while fitting (Python and a child process)."""
+
+    def __init__(self, seconds=2.0):
+        self.seconds = seconds
+
+    def fit(self, X, y):
+        child = subprocess.Popen(["yes", "child output"])
+        end = time.monotonic() + self.seconds
+        while time.monotonic() < end:
+            print("x" * 1000)
+        child.kill()
+        child.wait()
+        print("last words")
+        return super().fit(X, y)

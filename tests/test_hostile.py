@@ -503,3 +503,15 @@ def test_something_else_listening_is_not_taken_for_a_scheduler(tmp_path):
     finally:
         server.close()
     assert code == 2 and "--scheduler" in err and "Traceback" not in err, err
+
+
+def test_a_plugin_printing_forever_costs_a_bounded_log(tmp_path):
+    code, out, err = cli(["run", *SMOKE, "--out", str(tmp_path / "out"), "--no-cache",
+                          "--learner", "tests.hostile_plugins:Chatty:seconds=2.0"],
+                         tmp_path / "cache")
+    assert code == 0, err[-2000:]
+    assert len(out) + len(err) < 3 * (4096 + 500), len(out) + len(err)   # 3 cells, a tail each
+    assert err.count("bodyschema: output of tests.hostile_plugins:Chatty") == 3
+    assert "last words" in err
+    logs = list(Path("/tmp").glob("bodyschema-logs-*/worker-*.log"))
+    assert all(p.stat().st_size <= 64 * 2**20 for p in logs)
