@@ -305,10 +305,11 @@ def _warn(message: str) -> None:
 class CellCache:
     """Finished cells, one authenticated data-only file each (see the module's docstring)."""
 
-    def __init__(self, folder: str | Path | None = None):
+    def __init__(self, folder: str | Path | None = None, keyless: bool = False):
+        """`keyless`: for `clear` only, which needs no key (so it works with a damaged one)."""
         self.folder = Path(folder) if folder else default_folder()
         check_folder(self.folder)
-        self._secret = _key_of(self.folder)
+        self._secret = None if keyless else _key_of(self.folder)
         self.cells = self.folder / "cells"
         self._unwritable = False
 
@@ -427,6 +428,11 @@ class CellCache:
             return n
         if self.cells.is_dir():
             shutil.rmtree(self.cells, ignore_errors=True)
+        if self._secret is None:   # a key that cannot be trusted goes too (a new one is made)
+            try:
+                _key_of(self.folder)
+            except CacheError:
+                (self.folder / "key").unlink(missing_ok=True)
         for name in _LEGACY:
             (self.folder / name).unlink(missing_ok=True)
         for sub in self.folder.iterdir():  # diskcache's value files: <hex2>/<hex2>/*.val

@@ -150,6 +150,8 @@ def test_a_cache_folder_others_can_write_is_refused(tmp_path):
     os.chmod(cache / "key", 0o644)
     code, _, err = cli(["cache", "info"], cache)
     assert code == 2 and "cache key" in err and "only you can read" in err
+    code, out, err = cli(["cache", "clear"], cache)      # clearing works, and drops that key
+    assert code == 0 and not (cache / "key").exists(), err
     if os.getuid() == 0:   # a folder of another user (root can make one)
         other = tmp_path / "theirs"
         other.mkdir(mode=0o755)

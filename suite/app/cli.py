@@ -181,7 +181,8 @@ def cmd_cache(args) -> int:
     import protocols
     if args.protocol:
         protocols.get(args.protocol)  # a named protocol must exist
-    cache = _cache()
+    from ..cache import CellCache
+    cache = CellCache(keyless=args.action == "clear")  # clearing needs no (intact) key
     try:
         if args.action == "clear":
             n = cache.clear(args.protocol)
