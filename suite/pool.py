@@ -15,6 +15,7 @@ Ctrl-C stops the pool at once (workers are killed), keeping what has finished.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import multiprocessing
 import os
 import resource
@@ -37,8 +38,91 @@ def _limit_memory(gb: float | None) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
 
 
-def _worker(conn) -> None:
+STARTED = "started"   # a worker's word that it has a cell: its time limit runs from here
+START_LIMIT_S = 300.0  # a worker that takes longer to start and take its cell has crashed
+
+
+def _warm_up(cell) -> None:
+    """Import the modules of the cell's data function and learner: the worker's start-up, not
+    the cell's time (its failures are the cell's, raised again when it runs)."""
+    import importlib
+
+    import learners
+
+    with contextlib.suppress(Exception):
+        importlib.import_module(cell.data.partition(":")[0])
+    with contextlib.suppress(Exception):
+        learners.resolve(learners.parse_spec(cell.learner).name)
+
+
+LOG_LIMIT = 1 << 20   # a cell's output kept on disk (bytes; beyond, it starts over: checked
+#                       every 50 ms, so the file stays within what the cell writes in that time)
+LOG_TAIL = 4096       # the last bytes of a cell's output shown on the terminal
+
+
+class _Output:
+    """The worker's stdout and stderr (file descriptors 1 and 2, so C libraries and child
+    processes too) go to its log file, kept under LOG_LIMIT bytes by a watchdog thread; after
+    each cell the last LOG_TAIL bytes, if any, are shown on the terminal under the cell's name.
+    A plug-in printing forever costs a bounded file and a bounded message."""
+
+    def __init__(self, path: str):
+        import threading
+
+        self.path = path
+        self.terminal = os.dup(2)
+        self.fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_APPEND, 0o600)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.dup2(self.fd, 1)
+        os.dup2(self.fd, 2)
+        self.dropped = 0
+        threading.Thread(target=self._watch, daemon=True).start()
+
+    def _watch(self) -> None:
+        while True:
+            time.sleep(0.05)
+            with contextlib.suppress(OSError):
+                size = os.fstat(self.fd).st_size
+                if size > LOG_LIMIT:
+                    os.ftruncate(self.fd, 0)
+                    self.dropped += size
+
+    def begin(self) -> None:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.ftruncate(self.fd, 0)
+        self.dropped = 0
+
+    def end(self, cell) -> None:
+        with contextlib.suppress(Exception):
+            sys.stdout.flush()
+            sys.stderr.flush()
+            text, total = tail(self.path)
+            total += self.dropped
+            if text:
+                more = f", the last {len(text)} of {total} bytes" if total > len(text) else ""
+                os.write(self.terminal, f"bodyschema: output of {cell.describe()}{more}:\n"
+                         .encode() + text + (b"" if text.endswith(b"\n") else b"\n"))
+
+
+def tail(path) -> tuple[bytes, int]:
+    """(the last LOG_TAIL bytes of the file at `path`, its size); (b"", 0) if unreadable."""
+    try:
+        with open(path, "rb") as fh:
+            size = os.fstat(fh.fileno()).st_size
+            fh.seek(max(0, size - LOG_TAIL))
+            return fh.read(LOG_TAIL), size
+    except OSError:
+        return b"", 0
+
+
+def _worker(conn, log_path=None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C stops
+    # a process group of its own: a timed-out cell is killed with every process it started
+    with contextlib.suppress(OSError):
+        os.setpgid(0, 0)
+    output = _Output(log_path) if log_path else None
     while True:
         try:
             job = conn.recv()
@@ -47,6 +131,10 @@ def _worker(conn) -> None:
         if job is None:
             return
         cell, memory_gb = job
+        _warm_up(cell)
+        if output is not None:
+            output.begin()
+        conn.send(STARTED)
         try:
             _limit_memory(memory_gb)
             result = run_cell(cell)
@@ -58,6 +146,8 @@ def _worker(conn) -> None:
                             f"{traceback.format_exc(limit=-3)}")
         finally:
             _limit_memory(None)
+        if output is not None:
+            output.end(cell)
         try:
             conn.send(result)
         except MemoryError:
@@ -72,21 +162,86 @@ class _Slot:
     cell: object = None
     timeout_s: float | None = None
     deadline: float = float("inf")
+    started: bool = False
+    log: str = ""
+
+
+@contextlib.contextmanager
+def safe_path():
+    """Processes started meanwhile do not put their current folder first on their import path:
+    a spawned worker starts as `python -c`, which would (a concurrent.py in the folder would run
+    in every worker) before it takes the parent's path, on which that folder comes last."""
+    before = os.environ.get("PYTHONSAFEPATH")
+    os.environ["PYTHONSAFEPATH"] = "1"
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop("PYTHONSAFEPATH", None)
+        else:
+            os.environ["PYTHONSAFEPATH"] = before
+
+
+_LOGS: list = []   # this process's folder of worker logs (removed at exit)
+
+
+def _log_path() -> str:
+    import shutil
+    import tempfile
+
+    if not _LOGS:
+        _LOGS.append(tempfile.mkdtemp(prefix="bodyschema-logs-"))
+        atexit.register(shutil.rmtree, _LOGS[0], True)
+    fd, path = tempfile.mkstemp(dir=_LOGS[0], prefix="worker-", suffix=".log")
+    os.close(fd)
+    return path
 
 
 def _start(ctx) -> _Slot:
     parent, child = ctx.Pipe()
-    proc = ctx.Process(target=_worker, args=(child,), daemon=True)
-    proc.start()
+    log = _log_path()
+    proc = ctx.Process(target=_worker, args=(child, log), daemon=True)
+    with safe_path():
+        proc.start()
     child.close()
-    return _Slot(proc, parent)
+    return _Slot(proc, parent, log=log)
 
 
 def _stop(slot: _Slot) -> None:
+    """Kill the worker and every process of its group (a plug-in's children included); the
+    end of the output of the cell it had (a timeout, a crash) is shown on the terminal."""
+    pid = slot.process.pid
     if slot.process.is_alive():
         slot.process.kill()
+    _kill_group(pid)
     slot.process.join(timeout=5)
     slot.conn.close()
+    if slot.log:
+        text, total = tail(slot.log) if slot.cell is not None else (b"", 0)
+        if text:
+            more = f", the last {len(text)} of {total} bytes" if total > len(text) else ""
+            with contextlib.suppress(OSError):
+                sys.stderr.flush()
+                os.write(2, f"bodyschema: output of {slot.cell.describe()}{more}:\n".encode()
+                         + text + (b"" if text.endswith(b"\n") else b"\n"))
+        with contextlib.suppress(OSError):
+            os.unlink(slot.log)
+
+
+def _kill_group(pid) -> None:
+    """SIGKILL to the process group `pid` leads (a worker's, `os.setpgid` in `_worker`), never
+    to this process's own group."""
+    if not pid:
+        return
+    try:
+        if os.getpgid(pid) != pid:
+            return
+    except ProcessLookupError:
+        pass   # the leader is gone; its group may live on
+    if pid == os.getpgrp():
+        return
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(pid, signal.SIGKILL)
 
 
 def _death(code) -> str:
@@ -150,7 +305,8 @@ def run(cells, jobs: int, on_result, limits=None, on_start=None) -> None:
                         slots[i] = slot = _replace(ctx, slot)
                         slot.conn.send((cell, memory_gb))
                     slot.cell, slot.timeout_s = cell, timeout_s
-                    slot.deadline = time.monotonic() + timeout_s if timeout_s else float("inf")
+                    # until the worker says it has the cell: the time to start, not the cell's
+                    slot.deadline, slot.started = time.monotonic() + START_LIMIT_S, False
                     if on_start is not None:
                         on_start(cell)
             busy = [s for s in slots if s.cell is not None]
@@ -164,6 +320,11 @@ def run(cells, jobs: int, on_result, limits=None, on_start=None) -> None:
                         result = slot.conn.recv()
                     except (EOFError, OSError):
                         result = None
+                    if isinstance(result, str) and result == STARTED:   # the cell's clock starts now
+                        slot.started = True
+                        slot.deadline = (time.monotonic() + slot.timeout_s if slot.timeout_s
+                                         else float("inf"))
+                        continue
                     if result is not None:
                         cell, slot.cell = slot.cell, None
                         on_result(cell, result)
@@ -175,10 +336,12 @@ def run(cells, jobs: int, on_result, limits=None, on_start=None) -> None:
                     on_result(cell, failed(cell, "crashed",
                                            f"the cell's process died ({_death(code)})"))
                 elif time.monotonic() > slot.deadline:
-                    cell, timeout_s = slot.cell, slot.timeout_s
+                    cell, timeout_s, started = slot.cell, slot.timeout_s, slot.started
                     slots[i] = _replace(ctx, slot)
                     on_result(cell, failed(cell, "timeout", f"the cell ran longer than its limit "
-                                           f"of {timeout_s:g} s (--cell-timeout)"))
+                                           f"of {timeout_s:g} s (--cell-timeout)") if started
+                              else failed(cell, "crashed", f"its worker did not start within "
+                                          f"{START_LIMIT_S:g} s"))
     except BaseException:
         _stop_all()  # an interrupt: the running cells are lost, the finished ones are kept
         raise

@@ -33,7 +33,7 @@ from pathlib import Path
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from . import __version__, cluster, data, io, outputs, pool, schedules
+from . import __version__, cluster, data, io, locks, outputs, params, pool, schedules
 from .data import file_params_of
 from .loading import load_callable
 from .protocol import Cell, Protocol, UsageError
@@ -65,6 +65,15 @@ class RunResult:
 # cell_memory_gb) and the command line overrides both (--cell-timeout, --cell-memory).
 CELL_TIMEOUT_S = 3600.0
 CELL_MEMORY_GB = 6.0
+# below this a worker cannot even import its learner (an ImportError, not an out-of-memory)
+MIN_CELL_MEMORY_GB = 1.0
+
+
+def _finite_positive(value) -> bool:
+    import math
+
+    return isinstance(value, (int, float)) and not isinstance(value, bool) \
+        and math.isfinite(value) and value > 0
 
 
 class Interrupted(KeyboardInterrupt):
@@ -131,7 +140,7 @@ def _stream(cells, jobs: int, on_cell, cache, scheduler, bar, limits, on_start=N
         if not todo:
             pass
         elif scheduler is not None:
-            cluster.run(todo, scheduler, on_result, jobs, on_start and started)
+            cluster.run(todo, scheduler, on_result, jobs, on_start and started, limits)
         else:
             pool.run(todo, jobs, on_result, limits, on_start and started)
     except KeyboardInterrupt:
@@ -172,6 +181,9 @@ def check_output(out_dir: Path) -> None:
     out_dir = Path(out_dir)
     probe = out_dir
     while not probe.exists():
+        if probe.is_symlink():
+            raise UsageError(f"output folder {out_dir}: {probe} is a broken symbolic link (to "
+                             f"{os.readlink(probe)}, which does not exist)")
         probe = probe.parent
     if not probe.is_dir():
         raise UsageError(f"output folder {out_dir}: {probe} is a file, not a folder")
@@ -206,11 +218,24 @@ def publish(staging: Path, out: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
+def _live_owner(name: str) -> bool:
+    """Whether the staging folder or old set `name` belongs to a process that still runs (its
+    pid is in its name: `.staging-<id>-p<pid>-...`, `.old-<id>-<pid>`)."""
+    import re
+
+    m = re.search(r"-p(\d+)-[^-]*$", name) if name.startswith(".staging-") else \
+        re.search(r"-(\d+)$", name)
+    return bool(m) and locks.alive(int(m.group(1)))
+
+
 def clean_stale(out_dir: Path, pid: str) -> None:
-    """Leftovers of killed runs: staging folders, old sets and half-written temporary files."""
+    """Leftovers of killed runs: staging folders, old sets and half-written temporary files
+    (never those of a run that is still alive)."""
     if not out_dir.is_dir():
         return
     for stale in [*out_dir.glob(f".staging-{pid}-*"), *out_dir.glob(f".old-{pid}-*")]:
+        if _live_owner(stale.name):
+            continue
         if not (out_dir / pid).exists() and stale.name.startswith(".old-"):
             os.rename(stale, out_dir / pid)     # a run killed between its two renames
             continue
@@ -291,10 +316,14 @@ def prepare(protocol: Protocol, scale: str = "full", out_dir: str | Path = "resu
         raise UsageError(f"--jobs must be >= 1, got {jobs!r}")
     if not isinstance(seed, int) or seed < 0:
         raise UsageError(f"--seed must be a non-negative integer, got {seed!r}")
-    if cell_timeout_s is not None and cell_timeout_s <= 0:
-        raise UsageError(f"--cell-timeout must be > 0 seconds, got {cell_timeout_s}")
-    if cell_memory_gb is not None and cell_memory_gb <= 0:
-        raise UsageError(f"--cell-memory must be > 0 GB, got {cell_memory_gb}")
+    if cell_timeout_s is not None and not _finite_positive(cell_timeout_s):
+        raise UsageError(f"--cell-timeout must be a finite number of seconds > 0, got "
+                         f"{cell_timeout_s}")
+    if cell_memory_gb is not None and not _finite_positive(cell_memory_gb):
+        raise UsageError(f"--cell-memory must be a finite number of GB > 0, got {cell_memory_gb}")
+    if cell_memory_gb is not None and cell_memory_gb < MIN_CELL_MEMORY_GB:
+        raise UsageError(f"--cell-memory {cell_memory_gb:g} GB is less than a worker needs to "
+                         f"import the suite ({MIN_CELL_MEMORY_GB:g} GB at least)")
     out_dir = Path(out_dir)
     check_output(out_dir)
     cells = _with_file_digests(cells, file_params_of(load_callable(protocol.data)))
@@ -329,10 +358,12 @@ def reads_recording(protocol: Protocol) -> bool:
 
 def check_overrides(protocol: Protocol, scale: str, overrides: dict | None) -> None:
     """Refuse (UsageError) a parameter the protocol does not have at `scale` (`settable`): it
-    would be carried by every cell and read by nothing, a silent no-op."""
+    would be carried by every cell and read by nothing, a silent no-op; and a value of the
+    wrong type or range (`suite.params.check`)."""
     valid = settable(protocol, scale)
     unknown = [k for k in overrides or {} if k not in valid]
     if not unknown:
+        params.check(protocol, overrides)   # types and ranges (suite.params)
         return
     if data.DATA_PATH in unknown:
         raise UsageError(f"--data: protocol {protocol.id!r} reads no recording file (its data "
@@ -405,11 +436,13 @@ def run_plan(plan: Plan, progress: bool = True, cache=None, scheduler=None,
              bar=None) -> RunResult:
     """Run the cells of a prepared plan on `plan.jobs` workers (or on a Dask cluster,
     `scheduler`) and write its outputs (`finish`)."""
-    start = time.time()
-    with _progress(bar, len(plan.cells), f"{plan.protocol.id} ({plan.scale})", progress) as bar:
-        done, cached = _in_order(plan.cells, plan.jobs, cache, scheduler, bar,
-                                 lambda cell: (plan.timeout_s, plan.memory_gb))
-    return finish(plan, done, cached, start, time.time() - start)
+    with locks.output_lock(plan.out_dir):   # one writer per output folder (reentrant)
+        start = time.time()
+        with _progress(bar, len(plan.cells), f"{plan.protocol.id} ({plan.scale})",
+                       progress) as bar:
+            done, cached = _in_order(plan.cells, plan.jobs, cache, scheduler, bar,
+                                     lambda cell: (plan.timeout_s, plan.memory_gb))
+        return finish(plan, done, cached, start, time.time() - start)
 
 
 FAILED = {"error", "invalid", "timeout", "out-of-memory", "crashed"}
@@ -458,7 +491,8 @@ def finish(plan: Plan, done: list, cached: int, start: float, cell_s: float) -> 
 
     out_dir.mkdir(parents=True, exist_ok=True)
     clean_stale(out_dir, protocol.id)
-    staging = Path(tempfile.mkdtemp(prefix=f".staging-{protocol.id}-", dir=out_dir))
+    staging = Path(tempfile.mkdtemp(prefix=f".staging-{protocol.id}-p{os.getpid()}-",
+                                    dir=out_dir))
     os.chmod(staging, 0o755)
     try:
         errors = _write_outputs(plan, done, artifacts, table, failed, skipped, cached, start,
@@ -584,7 +618,10 @@ def run_many(plans: list[Plan], jobs: int = 1, progress: bool = True, cache=None
         return plan.timeout_s, plan.memory_gb
 
     cells = [c for p in plans for c in p.cells]
+    folders = contextlib.ExitStack()
     try:
+        for folder in sorted({str(p.out_dir.resolve()) for p in plans}):
+            folders.enter_context(locks.output_lock(folder))   # one writer per output folder
         for state in pending:
             if not state.missing:  # a protocol without cells at this scale: outputs at once
                 complete(state)
@@ -594,6 +631,8 @@ def run_many(plans: list[Plan], jobs: int = 1, progress: bool = True, cache=None
     except BaseException:
         writer.abandon()
         raise
+    finally:
+        folders.close()
     return [writer.results[id(p)] for p in plans]
 
 

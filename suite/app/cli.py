@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -68,6 +69,8 @@ def cmd_run(args) -> int:
     targets = list(protocols.available().values()) if args.protocol == "all" else [
         protocols.get(args.protocol)]
     overrides = parse_overrides(args.overrides or [])
+    if args.wait is not None and not (math.isfinite(args.wait) and args.wait >= 0):
+        raise UsageError(f"--wait must be a finite number of seconds >= 0, got {args.wait}")
     if args.data:
         readers = [pid for pid, p in protocols.available().items() if runner.reads_recording(p)]
         none = [p.id for p in targets if p.id not in readers]
@@ -102,7 +105,11 @@ def cmd_run(args) -> int:
     own = runner.shares(targets, args.scale, overrides) if len(targets) > 1 else [overrides]
     plans = [runner.prepare(proto, **{**common, "overrides": mine or None})
              for proto, mine in zip(targets, own)]
+    from .. import cluster, locks
+
+    client = None
     if args.scheduler:
+        cluster.check_scheduler(args.scheduler)
         try:
             import distributed  # noqa: F401
         except ImportError:
@@ -110,9 +117,24 @@ def cmd_run(args) -> int:
                              "pip install -e '.[dask]'") from None
     cache = None if args.no_cache else _cache()
     try:
+        # one writer per output folder: a second run waits (at most --wait seconds)
+        lock = locks.output_lock(out, args.wait)
+        lock.__enter__()
+    except BaseException:
+        if cache is not None:
+            cache.close()
+        raise
+    try:   # the scheduler must answer before any cell (within cluster.CONNECT_TIMEOUT_S)
+        client = cluster.client_for(args.scheduler, args.jobs)[0] if args.scheduler else None
+    except BaseException:
+        lock.__exit__(None, None, None)
+        if cache is not None:
+            cache.close()
+        raise
+    try:
         if len(plans) == 1:
             results = [runner.run_plan(plans[0], progress=not args.quiet, cache=cache,
-                                       scheduler=args.scheduler)]
+                                       scheduler=client)]
             _report(results[0])
         else:
             # one stream of all the protocols' cells, each protocol's outputs written (and
@@ -120,13 +142,16 @@ def cmd_run(args) -> int:
             with _bar(sum(len(p.cells) for p in plans), "all protocols",
                       not args.quiet) as overall:
                 results = runner.run_many(plans, jobs=args.jobs, cache=cache,
-                                          scheduler=args.scheduler, bar=overall,
+                                          scheduler=client, bar=overall,
                                           on_done=_report)
             print(closing_table(results), flush=True)
     except runner.Interrupted as exc:
         print(f"bodyschema: {exc}", file=sys.stderr)
         return 130
     finally:
+        if client is not None:
+            cluster.close(client)
+        lock.__exit__(None, None, None)
         if cache is not None:
             cache.close()
     return 0 if all(res.ok for res in results) else 1
@@ -191,7 +216,8 @@ def cmd_cache(args) -> int:
     import protocols
     if args.protocol:
         protocols.get(args.protocol)  # a named protocol must exist
-    cache = _cache()
+    from ..cache import CellCache
+    cache = CellCache(keyless=args.action == "clear")  # clearing needs no (intact) key
     try:
         if args.action == "clear":
             n = cache.clear(args.protocol)
@@ -203,6 +229,13 @@ def cmd_cache(args) -> int:
                   f"{info['bytes'] / 2**20:.1f} MiB")
             for pid, n in sorted(info["cells"].items()):
                 print(f"  {pid:14s} {n:6d} cells")
+            if info["damaged"]:
+                print(f"damaged: {len(info['damaged'])} entries fail their integrity check "
+                      f"(never used; a run deletes and recomputes them; `bodyschema cache "
+                      f"clear` removes them), e.g. {info['damaged'][0]}")
+            if info["legacy"]:
+                print(f"old-format index {', '.join(info['legacy'])} in {info['folder']} "
+                      "(pickles: never read; `bodyschema cache clear` removes it)")
     finally:
         cache.close()
     return 0
@@ -393,6 +426,9 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--scheduler", metavar="ADDRESS",
                      help="run the cells on a Dask cluster (tcp://host:8786), or 'local' for a "
                           "LocalCluster of --jobs workers here")
+    run.add_argument("--wait", type=float, metavar="SECONDS",
+                     help="when another run is writing into the output folder, wait at most "
+                          "this long for it (default: as long as it takes), then exit 2")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(fn=cmd_run)
     data = sub.add_parser("data", help="inspect a recording file (--data) without running")
@@ -446,9 +482,10 @@ def main(argv=None) -> int:
     import robots
 
     args = parser().parse_args(argv)
-    # `module:Class` learner specs find modules in the current folder, as with `python -m suite`
+    # `module:Class` learner specs find modules in the current folder, after the standard
+    # library and the dependencies (never before: a json.py there must not shadow json)
     if os.getcwd() not in sys.path and "" not in sys.path:
-        sys.path.insert(0, os.getcwd())
+        sys.path.append(os.getcwd())
     try:
         return args.fn(args)
     except (UsageError, learners.LearnerError, robots.RobotError) as exc:
