@@ -75,6 +75,10 @@ KINDS = {
     **dict.fromkeys(("delta_deg", "extra_delta_deg", "span_deg", "grid_deg", "period_s",
                      "length_s", "radius_mm", "periods"), finite_positive),
     "chain_seed": non_negative_int,
+    # a trial of a recording: its label, a whole number or text (Fig. 7.5, --set trial=LABEL;
+    # checked against the recording's trials by the protocol before any cell)
+    "trial": lambda v: None if isinstance(v, (int, str)) and not isinstance(v, bool)
+    else "a trial label (a whole number or text)",
 }
 
 

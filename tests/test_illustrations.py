@@ -156,7 +156,8 @@ def test_gallery_lists_figures_and_verdicts(tmp_path):
     (tmp_path / "fig-3.11" / "figure.png").write_bytes(b"png")
     (tmp_path / "fig-3.11" / "claims.json").write_text(json.dumps({"scale": "full", "claims": [
         {"id": "exact-on-circle", "learner": "kbm-llms:form=spline", "reproduced": True,
-         "measured": {"max_max": 2e-13}, "note": ""}]}))
+         "measured": {"max_max": 2e-13}, "note": "", "reading": "primary",
+         "thesis": "exact", "criterion": "max error below 1e-9", "detail": ""}]}))
     text = report.gallery(tmp_path)
     assert "## Fig. 3.11, section 3.2.1" in text
     assert "![fig-3.11 figure](fig-3.11/figure.png)" in text
