@@ -14,8 +14,8 @@ import numpy as np
 import learners
 from suite.io import atomic_path
 
-from .recording import Recording
-from .simulation import cache_dir
+from .recording import Recording, cache_dir
+
 
 class Observed:
     """A recorded channel as a predictor (Table 7.1, the FK column of Tables 7.2-7.6): the data

@@ -37,7 +37,8 @@ PROTOCOL = TableProtocol(
                  "trial and evaluated on every trial, as in those tables, and the inbuilt FK; "
                  "the figure shows the mean errors beside the thesis's."),
     own_title="{arm}: every table's mean errors",
-    own_description=('Every learner of Tables 7.2-7.6 trained on each trial and evaluated on every trial, as in those tables, and the nominal FK; trials {trials}.'),
+    own_description=('Every learner of Tables 7.2-7.6 trained on each trial and evaluated on '
+                     'every trial, as in those tables, and the nominal FK; trials {trials}.'),
     data="protocols.armar.data:trials",
     learners=(PLS,),
     fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS, "lwpr_init_every": INIT_EVERY},

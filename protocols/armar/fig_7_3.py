@@ -24,7 +24,11 @@ PROTOCOL = TableProtocol(
                  "angle span in % of the joint range (mean over joints); box_iou_pct_<ab>: "
                  "overlap of two trials' hand boxes (intersection over union, %)."),
     own_title='{arm}: joint angles and hand trajectories of the trials',
-    own_description=("The recording's {k} trial(s) ({trials}): (a) the joint angles, trials one after another; (b) the hand (motion capture) with each trial's bounding box. Columns span_pct_T<k>: the trial's angle span in % of the nominal model's joint ranges (mean over joints); box_iou_pct_<ab>: overlap of two trials' hand boxes (intersection over union, %)."),
+    own_description=("The recording's {k} trial(s) ({trials}): (a) the joint angles, trials one "
+                     "after another; (b) the hand (motion capture) with each trial's bounding "
+                     "box. Columns span_pct_T<k>: the trial's angle span in % of the nominal "
+                     "model's joint ranges (mean over joints); box_iou_pct_<ab>: overlap of two "
+                     "trials' hand boxes (intersection over union, %)."),
     data="protocols.armar.data:trials",
     learners=(VISION,),
     fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": ("T1", "T2", "T3"), "describe": True},

@@ -23,7 +23,10 @@ PROTOCOL = TableProtocol(
                  "from stereo vision, motion capture and the inbuilt FK; rows: each channel's "
                  "errors against motion capture over all data (as Table 7.1)."),
     own_title='{arm}: vision, motion capture and nominal FK over time (excerpt)',
-    own_description=("40 s of one trial (its second, or only, one unless --set excerpt names another): x, y and z of the hand from the vision channel, motion capture and the nominal FK; rows: each channel's errors against motion capture over all data (as Table 7.1)."),
+    own_description=('40 s of one trial (its second, or only, one unless --set excerpt names '
+                     'another): x, y and z of the hand from the vision channel, motion capture '
+                     "and the nominal FK; rows: each channel's errors against motion capture over"
+                     ' all data (as Table 7.1).'),
     data="protocols.armar.data:trials",
     learners=(VISION, FK),
     fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": ("all", "x", "y", "z"), "describe": True,

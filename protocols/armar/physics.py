@@ -40,15 +40,12 @@ import hashlib
 import json
 import math
 
-import os
-from pathlib import Path
 
 import numpy as np
 
 from robots import armar3
-from suite.io import atomic_path
 
-from .recording import N_DOF, Recording
+from .recording import N_DOF, Recording, cached_recording
 from .sensors import motion_capture
 
 # --------------------------------------------------------------------------- the parameters
@@ -492,14 +489,6 @@ def fk_error_decomposition(Q: np.ndarray, prm: dict | None = None) -> dict:
 CACHE_VERSION = 1
 
 
-def cache_dir() -> Path:
-    """Where generated trials are cached: .cache/armar/ of the checkout (git-ignored), or
-    $BODYSCHEMA_CACHE/armar."""
-    env = os.environ.get("BODYSCHEMA_CACHE")
-    root = Path(env) if env else Path(__file__).resolve().parents[2] / ".cache"
-    return root / "armar"
-
-
 def _key(seed: int, prm: dict) -> str:
     text = json.dumps({"v": CACHE_VERSION, "physics": True, "seed": int(seed),
                        "prm": {k: list(v) if isinstance(v, tuple) else v
@@ -510,19 +499,7 @@ def _key(seed: int, prm: dict) -> str:
 @functools.lru_cache(maxsize=4)
 def _simulated(seed: int, items: tuple) -> Recording:
     prm = parameters(dict(items))
-    path = cache_dir() / f"physics-{_key(seed, prm)}.npz"
-    if path.is_file():
-        try:
-            with np.load(path, allow_pickle=False) as npz:
-                return Recording(**{k: npz[k] for k in ("trial", "time", "Q", "vision", "mocap",
-                                                        "fk")}, key=path.stem)
-        except Exception:  # a damaged cache entry is regenerated
-            pass
-    rec = simulate(seed, **dict(items))
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **rec.arrays())
-    return dataclasses.replace(rec, key=path.stem)
+    return cached_recording(f"physics-{_key(seed, prm)}", lambda: simulate(seed, **dict(items)))
 
 
 def simulated(seed: int = 0, **overrides) -> Recording:

@@ -43,6 +43,7 @@ import dataclasses
 import functools
 import hashlib
 import io
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -115,6 +116,32 @@ class Recording:
     def arrays(self) -> dict[str, np.ndarray]:
         return {"trial": self.trial, "time": self.time, "Q": self.Q, "vision": self.vision,
                 "mocap": self.mocap, "fk": self.fk}
+
+
+def cache_dir() -> Path:
+    """Where generated trials (and the δ-rule's FK start) are cached: .cache/armar/ of the
+    checkout (git-ignored), or $BODYSCHEMA_CACHE/armar."""
+    env = os.environ.get("BODYSCHEMA_CACHE")
+    root = Path(env) if env else Path(__file__).resolve().parents[2] / ".cache"
+    return root / "armar"
+
+
+def cached_recording(stem: str, compute) -> Recording:
+    """The recording cached as cache_dir()/<stem>.npz (read without pickle; a damaged file is
+    computed anew), else `compute()` written there atomically; its key is `stem`."""
+    path = cache_dir() / f"{stem}.npz"
+    if path.is_file():
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                return Recording(**{k: npz[k] for k in ("trial", "time", "Q", "vision", "mocap",
+                                                        "fk")}, key=stem)
+        except Exception:  # a damaged cache entry is regenerated
+            pass
+    rec = compute()
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **rec.arrays())
+    return dataclasses.replace(rec, key=stem)
 
 
 def n_learn_of(p: dict) -> int | float:

@@ -18,7 +18,6 @@ the seed, written atomically.
 """
 from __future__ import annotations
 
-import dataclasses
 import functools
 import hashlib
 import json
@@ -28,11 +27,10 @@ import numpy as np
 
 import robots
 from robots import armar3
-from suite.io import atomic_path
 from suite.metrics import error_stats
 
-from .recording import (N_DOF, N_LEARN, Recording, allow_extra_columns, check_recording,
-                        n_learn_of, robot_of)
+from .recording import (N_DOF, N_LEARN, Recording, allow_extra_columns, cached_recording,
+                        check_recording, n_learn_of, robot_of)
 from .sensors import (MIN_VERGENCE_DEG, MOCAP_ORIGIN, MOCAP_YAW_DEG, SURROGATE, head_model,
                       in_view, inbuilt_fk, motion_capture, real_arm, register, stereo_vision)
 from .thesis import THESIS
@@ -131,7 +129,6 @@ def simulate(seed: int = 0, **surrogate) -> Recording:
     return Recording(trial, time, Q, vision, raw @ R.T + tr, fk.fk(Q))
 
 
-from .physics import cache_dir  # noqa: E402  (re-exported: one cache folder for both)
 
 SURROGATES = ("physics", "calibrated")
 SURROGATE_PARAM = "surrogate"  # the cell parameter choosing one (default physics)
@@ -160,19 +157,7 @@ def _key(seed: int, prm: dict) -> str:
 @functools.lru_cache(maxsize=4)
 def _simulated(seed: int, items: tuple) -> Recording:
     prm = {**SURROGATE, **dict(items)}
-    path = cache_dir() / f"trials-{_key(seed, prm)}.npz"
-    if path.is_file():
-        try:
-            with np.load(path, allow_pickle=False) as npz:
-                return Recording(**{k: npz[k] for k in ("trial", "time", "Q", "vision", "mocap",
-                                                        "fk")}, key=path.stem)
-        except Exception:  # a damaged cache entry is regenerated
-            pass
-    rec = simulate(seed, **dict(items))
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **rec.arrays())
-    return dataclasses.replace(rec, key=path.stem)
+    return cached_recording(f"trials-{_key(seed, prm)}", lambda: simulate(seed, **dict(items)))
 
 
 def simulated(seed: int = 0, **surrogate) -> Recording:

@@ -25,7 +25,10 @@ PROTOCOL = TableProtocol(
                  "default) a prediction from the sensors' physics; on `surrogate=calibrated` "
                  "the calibration targets of its free parameters; beside the thesis's."),
     own_title='{arm}: stereo vision and the nominal FK against motion capture',
-    own_description=("Every sample of the recording's {k} trial(s) ({trials}): the hand as the vision channel saw it and as the nominal (inbuilt) kinematic model predicts it, against the ground truth (motion capture); Euclidean errors and each coordinate's absolute error, mm (the thesis's Table 7.1 on this arm)."),
+    own_description=("Every sample of the recording's {k} trial(s) ({trials}): the hand as the "
+                     'vision channel saw it and as the nominal (inbuilt) kinematic model predicts'
+                     ' it, against the ground truth (motion capture); Euclidean errors and each '
+                     "coordinate's absolute error, mm (the thesis's Table 7.1 on this arm)."),
     data="protocols.armar.data:trials",
     learners=(VISION, FK),
     fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS},

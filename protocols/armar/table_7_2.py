@@ -92,7 +92,13 @@ PROTOCOL = TableProtocol(
                  "each coordinate's own mean for its output. The inbuilt FK's errors as a "
                  "reference column."),
     own_title='{arm}: PLS-1 trained on each trial, evaluated on every trial',
-    own_description=("KBM by PLS-1 learning the hand position (vision) from the joint angles of the first n_learn samples of trial k (T_L^k), evaluated against the ground truth on the rest of trial k (T_E^k) and on the whole of every other trial; trials {trials}. e_max as in the thesis's Table 7.2: the largest per-coordinate mean |vision - ground truth| of the training data (primary) or each coordinate's own (variant). The nominal FK's errors as a reference column."),
+    own_description=('KBM by PLS-1 learning the hand position (vision) from the joint angles of '
+                     'the first n_learn samples of trial k (T_L^k), evaluated against the ground '
+                     'truth on the rest of trial k (T_E^k) and on the whole of every other trial;'
+                     " trials {trials}. e_max as in the thesis's Table 7.2: the largest "
+                     'per-coordinate mean |vision - ground truth| of the training data (primary) '
+                     "or each coordinate's own (variant). The nominal FK's errors as a reference "
+                     'column.'),
     data="protocols.armar.data:trials",
     learners=(PLS, PLS_PER_COORDINATE),
     fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS},

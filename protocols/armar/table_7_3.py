@@ -34,7 +34,12 @@ PROTOCOL = TableProtocol(
                  "it for the comparison. Column n_rfs: receptive fields per output; "
                  "miss_pct_<split>: misses in %."),
     own_title='{arm}: LWPR trained on each trial, evaluated on every trial; misses',
-    own_description=("LWPR (the reference library's rules, inputs and outputs normalized by their variation in the training data) learning the hand position (vision) from T_L^k, evaluated against the ground truth as Table 7.2; trials {trials}. A 'miss' is a query no trustworthy receptive field answers; errors are over the answered queries. PLS-1 runs beside it. Column n_rfs: receptive fields per output; miss_pct_<split>: misses in %."),
+    own_description=("LWPR (the reference library's rules, inputs and outputs normalized by their"
+                     ' variation in the training data) learning the hand position (vision) from '
+                     'T_L^k, evaluated against the ground truth as Table 7.2; trials {trials}. A '
+                     "'miss' is a query no trustworthy receptive field answers; errors are over "
+                     'the answered queries. PLS-1 runs beside it. Column n_rfs: receptive fields '
+                     'per output; miss_pct_<split>: misses in %.'),
     data="protocols.armar.data:trials",
     learners=(LWPR,),
     fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS},

@@ -27,7 +27,10 @@ PROTOCOL = TableProtocol(
                  "The inbuilt FK's own errors are the FK column; PLS-1 (Table 7.2) runs beside "
                  "it for the comparison."),
     own_title='{arm}: δ-rule started from the nominal FK, data in recorded order',
-    own_description=("The nominal FK becomes a KBM (LLMS fitted over the model's joint box); the δ-rule then learns the vision of T_L^k in the recorded order, as the thesis's Table 7.4; evaluated as Table 7.2; trials {trials}. The nominal FK's own errors are the FK column; PLS-1 runs beside it."),
+    own_description=("The nominal FK becomes a KBM (LLMS fitted over the model's joint box); the "
+                     'δ-rule then learns the vision of T_L^k in the recorded order, as the '
+                     "thesis's Table 7.4; evaluated as Table 7.2; trials {trials}. The nominal "
+                     "FK's own errors are the FK column; PLS-1 runs beside it."),
     data="protocols.armar.data:trials",
     learners=(DELTA,),
     fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS},

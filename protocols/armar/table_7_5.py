@@ -26,7 +26,9 @@ PROTOCOL = TableProtocol(
                  "order (Table 7.4) runs beside it for the comparison; the training data's "
                  "vision error (column noise) is the reference of 'close to the vision error'."),
     own_title='{arm}: δ-rule started from the nominal FK, shuffled data',
-    own_description=("As Table 7.4 on this recording, each presentation of T_L^k in a new random order; the recorded order runs beside it; trials {trials}. Column noise: the training data's vision error."),
+    own_description=('As Table 7.4 on this recording, each presentation of T_L^k in a new random '
+                     'order; the recorded order runs beside it; trials {trials}. Column noise: '
+                     "the training data's vision error."),
     data="protocols.armar.data:trials",
     learners=(DELTA_SHUFFLED,),
     fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS},

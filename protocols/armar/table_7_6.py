@@ -29,7 +29,10 @@ PROTOCOL = TableProtocol(
                  "evaluated on T_L^k itself ('train') and as Table 7.2. Errors over answered "
                  "queries; columns n_rfs, miss_pct_<split>."),
     own_title='{arm}: LWPR initialized with the nominal FK, then trained as Table 7.3',
-    own_description=("LWPR first learns the nominal FK's predictions at the joint configurations of all trials, then the vision of T_L^k in shuffled passes, as the thesis's Table 7.6; evaluated on T_L^k itself ('train') and as Table 7.2; trials {trials}. Errors over answered queries; columns n_rfs, miss_pct_<split>."),
+    own_description=("LWPR first learns the nominal FK's predictions at the joint configurations "
+                     "of all trials, then the vision of T_L^k in shuffled passes, as the thesis's"
+                     " Table 7.6; evaluated on T_L^k itself ('train') and as Table 7.2; trials "
+                     '{trials}. Errors over answered queries; columns n_rfs, miss_pct_<split>.'),
     data="protocols.armar.data:trials",
     learners=(LWPR,),
     fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": SPLITS, "lwpr_init": "fk-all",
