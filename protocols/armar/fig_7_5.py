@@ -54,11 +54,14 @@ PROTOCOL = JointProtocol(
                  "upper-arm joints. On a recording (--data): its columns qik1 ... qikN (rad) are the "
                  "IK's angles, compared with q1 ... qN over the same window."),
     own_title='{arm}: recorded joint angles against IK from motion capture',
-    own_description=("The recording's joint angles q1 ... qN against the angles its motion-capture IK reconstructed (columns qik1 ... qikN), over the window of one trial; rows joint_<j>: |IK - recorded| in degrees; columns shift_deg_<j>: the signed median shift."),
+    own_description=("The recording's joint angles q1 ... qN against the angles its "
+                     'motion-capture IK reconstructed (columns qik1 ... qikN), over the window of'
+                     ' one trial; rows joint_<j>: |IK - recorded| in degrees; columns '
+                     'shift_deg_<j>: the signed median shift.'),
     data="protocols.armar.data:joint_validation",
     learners=(OBSERVED_IK,),
-    fixed={"robot": "armar3_left_arm", "surrogate": "physics", "splits": tuple(f"joint_{j}" for j in range(1, 8)),
-           "trial": 2, "start_s": 0.0, "length_s": 120.0, "every": 6},
+    fixed={"robot": "armar3_left_arm", "surrogate": "physics",
+           "splits": tuple(f"joint_{j}" for j in range(1, 8)), "trial": 2, "start_s": 0.0, "length_s": 120.0, "every": 6},
     scales={"full": Scale({}), "quick": Scale({}, fixed={"every": 12}),
             "smoke": Scale({}, fixed={"length_s": 20.0, "every": 20, "ik_iter": 10})},
     claims=(
@@ -67,7 +70,10 @@ PROTOCOL = JointProtocol(
               "between 5° and 9°", claims.level("joint_4", stat="shift_deg_4", above=5.0,
                                                 below=9.0), scope="run",
               note="the surrogate's real arm has its elbow encoder off by 7° by construction; "
-                   "the claim checks that IK from motion capture finds it"),
+                   "the claim checks that IK from motion capture finds it",
+              by_construction="both surrogates' real arms have the elbow encoder off by 7° "
+                              "(l. 2977); IK from the markers can only miss it (on a recording, "
+                              "--data, the claim is evidence)"),
         Claim("lateral-worse", "It can be seen that the more lateral the joint axis is, the "
               "higher the difference there is between the curves.", "mean |IK - recorded| of "
               "joints 5-7 above that of joints 1-3", claims.level(

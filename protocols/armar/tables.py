@@ -86,7 +86,8 @@ class TableProtocol(Protocol):
         description = (self.own_description or "{arm}, trials {trials}.").format(**fmt)
         claims = tuple(dataclasses.replace(
             c, check=_on_recording(c.check, own.labels),
-            note="" if "surrogate" in c.note.lower() else c.note) for c in self.claims)
+            note="" if "surrogate" in c.note.lower() else c.note,
+            by_construction="") for c in self.claims)   # the surrogate's construction: not here
         figure = None if self.figure is None else _titled(self.figure, f"{self.id}: {title}")
         return dataclasses.replace(self, title=title, description=description, claims=claims,
                                    figure=figure)
