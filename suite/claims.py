@@ -48,15 +48,20 @@ _UNMEASURED: contextvars.ContextVar = contextvars.ContextVar("unmeasured", defau
 
 
 @contextlib.contextmanager
-def unmeasured():
-    """Collect, while a check runs, the rows it needed an error of that was not measured: yields
-    a list of DataFrames of such rows (empty when there were none)."""
+def _collecting(var: contextvars.ContextVar):
+    """A list of DataFrames that `var` holds while the block runs."""
     found: list[pd.DataFrame] = []
-    token = _UNMEASURED.set(found)
+    token = var.set(found)
     try:
         yield found
     finally:
-        _UNMEASURED.reset(token)
+        var.reset(token)
+
+
+def unmeasured():
+    """Collect, while a check runs, the rows it needed an error of that was not measured: yields
+    a list of DataFrames of such rows (empty when there were none)."""
+    return _collecting(_UNMEASURED)
 
 
 # The rows whose errors a check read (`_measured`'s kept rows): `suite.outputs.evaluate_claims`
@@ -64,15 +69,9 @@ def unmeasured():
 _READ: contextvars.ContextVar = contextvars.ContextVar("read", default=None)
 
 
-@contextlib.contextmanager
 def read_rows():
     """Collect, while a check runs, the rows whose errors it read (a list of DataFrames)."""
-    found: list[pd.DataFrame] = []
-    token = _READ.set(found)
-    try:
-        yield found
-    finally:
-        _READ.reset(token)
+    return _collecting(_READ)
 
 
 def _measured(sel: pd.DataFrame, stat: str = "mean") -> pd.DataFrame:

@@ -46,7 +46,7 @@ import numpy as np
 from robots import armar3
 
 from .recording import N_DOF, Recording, cached_recording
-from .sensors import motion_capture
+from .sensors import motion_capture, ray_midpoints
 
 # --------------------------------------------------------------------------- the parameters
 # One table: every entry a value and its source. Angles in degrees, lengths in metres.
@@ -339,14 +339,7 @@ def triangulate(uv: tuple, origins, rots, focal: float, size=(640, 480)) -> np.n
                              (px[:, 1] - size[1] / 2) / focal, np.ones(len(px))])
         return np.einsum("nij,nj->ni", R, d)
 
-    o1, o2 = origins
-    d1, d2 = ray(uv[0], rots[0]), ray(uv[1], rots[1])
-    w = o1 - o2
-    a, b, c = (d1 * d1).sum(1), (d1 * d2).sum(1), (d2 * d2).sum(1)
-    d, e = (d1 * w).sum(1), (d2 * w).sum(1)
-    den = a * c - b * b
-    s, t = (b * e - c * d) / den, (a * e - b * d) / den
-    return 0.5 * (o1 + s[:, None] * d1 + o2 + t[:, None] * d2)
+    return ray_midpoints(origins[0], ray(uv[0], rots[0]), origins[1], ray(uv[1], rots[1]))
 
 
 def stereo_vision(rng, P: np.ndarray, target: np.ndarray, prm: dict) -> tuple[np.ndarray,

@@ -103,8 +103,12 @@ def triangulate(uv_left, uv_right, pose_left, pose_right) -> np.ndarray:
                              -(uv[:, 1] - IMAGE_H / 2) / FOCAL_PX, -np.ones(len(uv))])
         return pose[:, :3, 3], np.einsum("nij,nj->ni", pose[:, :3, :3], d)
 
-    o1, d1 = ray(uv_left, pose_left)
-    o2, d2 = ray(uv_right, pose_right)
+    return ray_midpoints(*ray(uv_left, pose_left), *ray(uv_right, pose_right))
+
+
+def ray_midpoints(o1, d1, o2, d2) -> np.ndarray:
+    """Midpoints (n, 3) of the shortest segments between the rays o1 + s d1 and o2 + t d2
+    (origins and directions (n, 3), directions not parallel)."""
     w = o1 - o2
     a, b, c = (d1 * d1).sum(1), (d1 * d2).sum(1), (d2 * d2).sum(1)
     d, e = (d1 * w).sum(1), (d2 * w).sum(1)
