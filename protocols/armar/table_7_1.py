@@ -50,7 +50,10 @@ PROTOCOL = TableProtocol(
               "half its own (column fk_no_elbow_ratio < 0.5; measured on the physics surrogate, "
               "which knows the offset)",
               claims.only(FK, claims.level("all", stat="fk_no_elbow_ratio", below=0.5)),
-              scope="run", threshold_source="thesis"),
+              scope="run", threshold_source="thesis",
+              by_construction="the surrogate's encoder offsets are its parameters: the elbow's "
+                              "7° from the thesis (l. 2977), the others assumed at 0.5-1.5° "
+                              "(physics.PARAMETERS); the elbow's share follows from that choice"),
     ),
     calibrated_by_construction=(
         ("depth-error-on-x", "on the calibrated surrogate the head's model error and jitter "
