@@ -6,14 +6,19 @@ STAMP  := $(VENV)/.installed
 SCALE  ?= full
 JOBS   ?= 2
 RUN    := $(BIN)/bodyschema run
+# when this make started (epoch seconds), before the venv's bootstrap: `run all` states the
+# whole wait in results/run.json, and `bodyschema report` in REPRODUCTION.md and the README
+MAKE_START := $(shell date +%s.%N)
 
-.PHONY: venv test figures bench list clean-venv
+.PHONY: venv test figures bench profile list clean-venv
 .DEFAULT_GOAL := figures
 
 $(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@t0=$$(date +%s.%N); \
+	$(PYTHON) -m venv $(VENV) && \
+	$(BIN)/python -m pip install --quiet --upgrade pip && \
+	$(BIN)/python -m pip install --quiet -e '.[test]' && \
+	echo "$$(date +%s.%N) $$t0" | awk '{printf "%.1f\n", $$1 - $$2}' > $(VENV)/.bootstrap_s
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -26,7 +31,7 @@ test: $(STAMP)
 
 ## make figures: every registered protocol at SCALE (full by default)
 figures: $(STAMP)
-	$(RUN) all --scale $(SCALE) --jobs $(JOBS)
+	BODYSCHEMA_MAKE_START=$(MAKE_START) $(RUN) all --scale $(SCALE) --jobs $(JOBS)
 	$(BIN)/bodyschema report --scale $(SCALE)
 
 ## make fig-6.3a, make fig-6.3b, ...: one protocol
@@ -44,6 +49,13 @@ cmp-%: $(STAMP)
 ## make bench: speed targets, printed as ratios (never asserted)
 bench: $(STAMP)
 	$(BIN)/python -m suite.app.bench
+
+## make profile P=fig-6.6a [SCALE=quick] [CELLS=N]: a protocol's cells in-process under
+## pyinstrument; the call tree goes to profiles/<P>-<SCALE>.txt and .html
+PROFILE_SCALE := $(if $(filter command line,$(origin SCALE)),$(SCALE),quick)
+profile: $(STAMP)
+	@test -n "$(P)" || { echo "make profile: name a protocol, e.g. make profile P=fig-6.6a [SCALE=quick] [CELLS=20]" >&2; exit 2; }
+	$(BIN)/python -m suite.app.profile $(P) --scale $(PROFILE_SCALE) $(if $(CELLS),--cells $(CELLS)) --out profiles
 
 list: $(STAMP)
 	$(BIN)/bodyschema list

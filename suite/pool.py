@@ -32,6 +32,7 @@ from collections import deque
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 
+from .protocol import TIMING
 from .worker import failed, run_cell
 
 
@@ -128,6 +129,9 @@ def _worker(conn, log_path=None) -> None:
     with contextlib.suppress(OSError):
         os.setpgid(0, 0)
     output = _Output(log_path) if log_path else None
+    # the worker's start-up (interpreter, imports) is charged to its first cell, each later
+    # warm-up (a learner's modules imported for the first time) to its own cell
+    boot_cpu, boot_wall = time.process_time(), time.time() - _BORN[0] if _BORN else 0.0
     while True:
         try:
             job = conn.recv()
@@ -136,7 +140,11 @@ def _worker(conn, log_path=None) -> None:
         if job is None:
             return
         cell, memory_gb = job
+        t0, c0 = time.perf_counter(), time.process_time()
         _warm_up(cell)
+        startup = {"startup_cpu_s": boot_cpu + time.process_time() - c0,
+                   "startup_wall_s": boot_wall + time.perf_counter() - t0}
+        boot_cpu = boot_wall = 0.0
         if output is not None:
             output.begin()
         conn.send(STARTED)
@@ -153,6 +161,7 @@ def _worker(conn, log_path=None) -> None:
             _limit_memory(None)
         if output is not None:
             output.end(cell)
+        result = _with_startup(result, startup)
         try:
             conn.send(result)
         except MemoryError:
@@ -160,15 +169,30 @@ def _worker(conn, log_path=None) -> None:
                              f"limit of {memory_gb:g} GB"))
 
 
+def _with_startup(result, startup: dict):
+    """The cell's result with its worker's start-up and peak memory in artifacts[TIMING]."""
+    index, rows, artifacts = result
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024   # Linux: kB
+    timing = {**(artifacts or {}).get(TIMING, {}), **startup, "worker_peak_mb": peak_mb}
+    return index, rows, {**(artifacts or {}), TIMING: timing}
+
+
+_BORN: list = []   # when this worker's interpreter started (epoch seconds, from the parent)
+
+
 # what a worker runs: the parent's import path first (the suite and `module:Class` plug-ins are
 # found where the parent finds them), then the worker loop on the inherited socket
 _BOOT = ("import sys, json; sys.path[:] = json.loads(sys.argv[1]); "
-         "from suite.pool import _serve; _serve(int(sys.argv[2]), int(sys.argv[3]), sys.argv[4])")
+         "from suite.pool import _serve; _serve(int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], "
+         "float(sys.argv[5]))")
 
 
-def _serve(conn_fd: int, alive_fd: int, log_path: str) -> None:
+def _serve(conn_fd: int, alive_fd: int, log_path: str, born: float = 0.0) -> None:
     """A worker's main (`_Process`): the cells come on socket `conn_fd`; `alive_fd`, the write end
-    of the parent's sentinel pipe, stays open until this process ends."""
+    of the parent's sentinel pipe, stays open until this process ends; `born`, when the parent
+    started it (epoch seconds)."""
+    if born:
+        _BORN[:] = [born]
     for fd in (conn_fd, alive_fd):
         os.set_inheritable(fd, False)   # a plug-in's child processes do not hold them
     _worker(Connection(conn_fd), log_path)
@@ -185,7 +209,8 @@ class _Process:
         try:
             self._popen = subprocess.Popen(
                 [sys.executable, *subprocess._args_from_interpreter_flags(), "-c", _BOOT,
-                 json.dumps(sys.path), str(child.fileno()), str(alive), log_path],
+                 json.dumps(sys.path), str(child.fileno()), str(alive), log_path,
+                 repr(time.time())],
                 pass_fds=(child.fileno(), alive), stdin=subprocess.DEVNULL, env=env)
         except BaseException:
             parent.close()

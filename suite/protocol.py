@@ -14,6 +14,9 @@ if TYPE_CHECKING:  # numpy and pandas are imported where used: `bodyschema list`
 
 SCALES = ("full", "quick", "smoke")
 WARNINGS = "warnings"  # the artifacts key of a cell's warnings (the runner writes warnings.log)
+# the artifacts key of a cell's cost, measured where it ran (`suite.worker.run_cell`, and its
+# worker's start-up, `suite.pool`): CPU and wall seconds, peak memory; the manifest sums them
+TIMING = "timing"
 
 
 class UsageError(ValueError):

@@ -108,21 +108,50 @@ SIZE_PARAMS = ("n_train", "n_learn", "n_samples", "m")
 
 
 @functools.lru_cache(maxsize=None)
-def _mean_cell_s(protocol_id: str) -> float | None:
-    """A protocol's mean time per cell in its committed full-scale run (its manifest), None
-    when there is none (a user's protocol, an installed package without results/)."""
+def _committed(protocol_id: str) -> dict:
+    """A protocol's committed full-scale manifest ({} when there is none: a user's protocol, an
+    installed package without results/)."""
     try:
         m = io.read_json(RESULTS / protocol_id / "manifest.json")
-        n, t = int(m["cells"]), float(m["timings_s"]["cells"])
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError):
+        return {}
+    return m if isinstance(m, dict) else {}
+
+
+def _mean_cell_s(protocol_id: str) -> float | None:
+    """A protocol's mean cost per cell in its committed full-scale run: the CPU its cells took
+    where the manifest has it (`cost_summary`), else its cells' window of wall time per cell;
+    None without a committed run."""
+    m = _committed(protocol_id)
+    try:
+        t = m.get("timings_s", {})
+        if t.get("timed_cells") and t.get("cells_cpu"):
+            n, total = int(t["timed_cells"]), float(t["cells_cpu"])
+        else:
+            n, total = int(m["cells"]), float(t["cells"])
+    except (KeyError, TypeError, ValueError, AttributeError):
         return None
-    return t / n if n > 0 and t > 0 else None
+    return total / n if n > 0 and total > 0 else None
+
+
+def _learner_cost(protocol_id: str, learner: str) -> tuple[float, float | None] | None:
+    """(mean CPU seconds per cell, mean sample count) of `learner`'s cells in the protocol's
+    committed run, None when the manifest does not have them."""
+    entry = _committed(protocol_id).get("cost_by_learner", {}).get(learner)
+    try:
+        n, cpu = int(entry["cells"]), float(entry["cpu_s"])
+        size = entry.get("mean_size")
+        return (cpu / n, float(size) if size else None) if n > 0 and cpu > 0 else None
+    except (KeyError, TypeError, ValueError, AttributeError):
+        return None
 
 
 def expected_costs(cells) -> dict[int, float]:
-    """Each cell's expected cost (by `id`), relative: its protocol's mean cell time in the
-    committed full-scale run (the median over protocols where there is none), times the cell's
-    sample count against its protocol's mean in this run (`SIZE_PARAMS`, where it has one)."""
+    """Each cell's expected cost in seconds (by `id`): its learner's mean CPU per cell in the
+    protocol's committed full-scale run, times the cell's sample count against that learner's
+    mean there (`SIZE_PARAMS`, where both have one); without that, its protocol's mean cell
+    cost there (`_mean_cell_s`; the median over the stream's protocols where there is none),
+    times the cell's sample count against its protocol's mean in this run."""
     cells = list(cells)
     means = {c.protocol: _mean_cell_s(c.protocol) for c in cells}
     known = sorted(v for v in means.values() if v)
@@ -130,18 +159,40 @@ def expected_costs(cells) -> dict[int, float]:
     sizes: dict[str, list[float]] = {}
     size_of = {}
     for c in cells:
-        p = dict(c.params)
-        n = next((p[k] for k in SIZE_PARAMS
-                  if isinstance(p.get(k), (int, float)) and p[k] > 0), None)
+        n = _size(c)
         size_of[id(c)] = n
         if n is not None:
-            sizes.setdefault(c.protocol, []).append(float(n))
+            sizes.setdefault(c.protocol, []).append(n)
     out = {}
     for c in cells:
         n, here = size_of[id(c)], sizes.get(c.protocol)
+        by_learner = _learner_cost(c.protocol, c.learner)
+        if by_learner is not None:
+            mean, mean_size = by_learner
+            out[id(c)] = mean * (n / mean_size if n is not None and mean_size else 1.0)
+            continue
         share = n / (sum(here) / len(here)) if n is not None and here else 1.0
         out[id(c)] = (means[c.protocol] or fallback) * share
     return out
+
+
+# A protocol whose cells are expected to cost less than this in all (CPU seconds) runs first in
+# `stream_order`: its outputs are then written while the long cells of the others run, not at
+# the end of the stream with a core idle
+SMALL_PROTOCOL_S = 60.0
+
+
+def stream_order(cells, costs: dict[int, float]) -> list:
+    """The order in which to hand `cells` out to the workers, so that the run does not end on
+    one long cell with the other core idle: first the cells of the small protocols (expected to
+    cost less than SMALL_PROTOCOL_S in all, in their protocols' order), then every other cell,
+    the longest expected first (longest processing time first). Ties keep the given order."""
+    totals: dict[str, float] = {}
+    for c in cells:
+        totals[c.protocol] = totals.get(c.protocol, 0.0) + costs.get(id(c), 0.0)
+    first = [c for c in cells if totals[c.protocol] < SMALL_PROTOCOL_S]
+    rest = [c for c in cells if totals[c.protocol] >= SMALL_PROTOCOL_S]
+    return first + sorted(rest, key=lambda c: -costs.get(id(c), 0.0))
 
 
 class _CostEta:
@@ -200,8 +251,9 @@ def _ticking(bar, every_s: float = 1.0):
 def _stream(cells, jobs: int, on_cell, cache, scheduler, bar, limits, on_start=None) -> int:
     """Hand every cell's (rows, artifacts) to `on_cell(cell, rows, artifacts, cached)`: the
     cells found in `cache` first (they are not run), every other as it finishes, after storing
-    it in the cache, so an interrupted sweep loses nothing it finished. Those run in order on
-    isolated workers (suite.pool; `limits(cell)` is the cell's (timeout_s, memory_gb)) or on a
+    it in the cache, so an interrupted sweep loses nothing it finished. Those run in
+    `stream_order` (small protocols first, then the longest expected cell first) on isolated
+    workers (suite.pool; `limits(cell)` is the cell's (timeout_s, memory_gb)) or on a
     Dask cluster (`scheduler`: an address, "local", or a distributed.Client); `on_start(cell)`
     as each is handed out. A cell that is another's under a different protocol's name (the same
     experiment read by several protocols, `Protocol.cells_of`) with the same limits runs once:
@@ -219,7 +271,9 @@ def _stream(cells, jobs: int, on_cell, cache, scheduler, bar, limits, on_start=N
             todo.append(cell)
     cached = kept = len(cells) - sum(len(same) for same in kinds.values())
     bar.update(cached)
-    eta = _CostEta(bar, expected_costs(todo), cached)
+    costs = expected_costs(todo)
+    todo = stream_order(todo, costs)
+    eta = _CostEta(bar, costs, cached)
     with contextlib.suppress(AttributeError, TypeError):
         bar.cost_eta = eta
     eta.show()
@@ -621,14 +675,16 @@ def finish(plan: Plan, done: list, cached: int, start: float, cell_s: float) -> 
     of its cells in cell order: into a staging folder, swapped in at once. For the manifest:
     `cached`, how many cells the cache gave; `start` (epoch seconds) and `cell_s`, when the
     protocol's cells started and how long they took; its total adds the time spent writing."""
-    writing = time.time()
+    writing, writing_cpu = time.time(), time.thread_time()
     protocol, out_dir = plan.protocol, plan.out_dir
     rows = [r for rows, _ in done for r in rows]
-    from .protocol import WARNINGS
+    from .protocol import TIMING, WARNINGS
     cell_warnings = [(c, art[WARNINGS]) for c, (_, art) in zip(plan.cells, done)
                      if art and art.get(WARNINGS)]
+    costs = cost_summary(plan.cells, [(art or {}).get(TIMING) for _, art in done])
     artifacts = {c.index: kept for c, (_, art) in zip(plan.cells, done)
-                 if art and (kept := {k: v for k, v in art.items() if k != WARNINGS})}
+                 if art and (kept := {k: v for k, v in art.items()
+                                      if k not in (WARNINGS, TIMING)})}
     table = tidy(rows)
     failed, skipped, failures = _tally(plan.cells, done)
 
@@ -643,7 +699,7 @@ def finish(plan: Plan, done: list, cached: int, start: float, cell_s: float) -> 
         with warnings.catch_warnings(record=True) as own:
             warnings.simplefilter("default")
             errors = _write_outputs(plan, done, artifacts, table, failed, skipped, cached, start,
-                                    cell_s, writing, staging)
+                                    cell_s, (writing, writing_cpu), staging, costs)
         own = list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in own))
         if cell_warnings or own:  # the cells' warnings, kept out of the progress display
             io.write_text(staging / "warnings.log", "".join(
@@ -727,7 +783,7 @@ class _Writer:
 
 
 def run_many(plans: list[Plan], jobs: int = 1, progress: bool = True, cache=None,
-             scheduler=None, bar=None, on_done=None) -> list[RunResult]:
+             scheduler=None, bar=None, on_done=None, stats: dict | None = None) -> list[RunResult]:
     """Run the cells of every plan in one stream, in plan order, and write each plan's outputs
     as soon as its last cell is in, while the workers go on with the next plans' cells: no
     worker waits for a protocol's outputs or for the last long cell of a protocol (`bodyschema
@@ -738,7 +794,9 @@ def run_many(plans: list[Plan], jobs: int = 1, progress: bool = True, cache=None
     limits. A plan's cell time runs from its first cell handed to a worker (on Dask: submitted)
     to its last result, 0 when the cache had them all. Ctrl-C stops the workers at once and
     raises Interrupted once the outputs being written are complete. Returns the RunResults in
-    plan order."""
+    plan order; `stats`, if given, gets `stream_s` (from the first cell handed out to the last
+    result) and `tail_s` (from the last result to the last output written: the part of the run
+    in which no cell runs)."""
     pending = [_Pending(p, [None] * len(p.cells), len(p.cells)) for p in plans]
     where = {id(c): (state, i) for state in pending for i, c in enumerate(state.plan.cells)}
     writer = _Writer(on_done)
@@ -780,8 +838,12 @@ def run_many(plans: list[Plan], jobs: int = 1, progress: bool = True, cache=None
                 complete(state)
         with _progress(bar, len(cells), f"{len(plans)} protocols", progress) as bar, \
                 _ticking(bar):
+            t0 = time.time()
             _stream(cells, jobs, on_cell, cache, scheduler, bar, limits, on_start)
+            t1 = time.time()
         writer.close()
+        if stats is not None:
+            stats.update(stream_s=round(t1 - t0, 3), tail_s=round(time.time() - t1, 3))
     except BaseException:
         writer.abandon()
         raise
@@ -790,8 +852,40 @@ def run_many(plans: list[Plan], jobs: int = 1, progress: bool = True, cache=None
     return [writer.results[id(p)] for p in plans]
 
 
+def _size(cell) -> float | None:
+    """The cell's sample count (`SIZE_PARAMS`), None where it has none."""
+    p = dict(cell.params)
+    return next((float(p[k]) for k in SIZE_PARAMS
+                 if isinstance(p.get(k), (int, float)) and not isinstance(p.get(k), bool)
+                 and p[k] > 0), None)
+
+
+def cost_summary(cells, timings) -> dict:
+    """What a protocol's cells cost, from each cell's TIMING (measured where it ran; a cached
+    cell's as measured when it was computed): the sums of CPU and wall seconds of the cells, of
+    their fits and of their workers' start-up, the largest worker's peak memory, and per learner
+    the cells, CPU seconds and mean sample count that `expected_costs` reads back."""
+    timed = [t for t in timings if t]
+    total = lambda key: round(sum(float(t.get(key) or 0.0) for t in timed), 3)  # noqa: E731
+    by_learner: dict[str, list] = {}
+    for cell, t in zip(cells, timings):
+        entry = by_learner.setdefault(cell.learner, [0, 0.0, []])
+        if t:
+            entry[0] += 1
+            entry[1] += float(t.get("cpu_s") or 0.0)
+            if (n := _size(cell)) is not None:
+                entry[2].append(n)
+    peaks = [float(t["worker_peak_mb"]) for t in timed if t.get("worker_peak_mb")]
+    return {"cells_cpu": total("cpu_s"), "cells_wall": total("wall_s"),
+            "startup_cpu": total("startup_cpu_s"), "startup_wall": total("startup_wall_s"),
+            "timed_cells": len(timed), "worker_peak_mb": round(max(peaks), 1) if peaks else None,
+            "by_learner": {k: {"cells": n, "cpu_s": round(c, 3),
+                               "mean_size": round(sum(z) / len(z), 3) if z else None}
+                           for k, (n, c, z) in by_learner.items() if n}}
+
+
 def _write_outputs(plan: Plan, done, artifacts, table, failed, skipped, cached, start, cell_s,
-                   writing, out: Path) -> list:
+                   writing, out: Path, costs: dict | None = None) -> list:
     protocol, scale, cells, learners = plan.protocol, plan.scale, plan.cells, plan.learners
     with io.atomic_path(out / "results.csv") as tmp:
         table.to_csv(tmp, index=False)
@@ -836,9 +930,21 @@ def _write_outputs(plan: Plan, done, artifacts, table, failed, skipped, cached, 
         "versions": lib_versions, "git_commit": git_commit(),
         "outputs_digest": digest, "outputs_reused": drawn if reused else [],
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(start)),
-        "timings_s": {"cells": round(cell_s, 3), "total": round(cell_s + time.time() - writing, 3),
+        # cells: the protocol's window, from its first cell handed out to its last result (in
+        # `run all` other protocols' cells share it); cells_cpu/cells_wall: the sums over its
+        # cells of what each cost where it ran (CPU: the cell's work; wall: also whatever shared
+        # its core); startup_*: its workers' start-up; writing: these outputs (wall, and the CPU
+        # of the thread that wrote them); fit_*: the fits alone
+        "timings_s": {"cells": round(cell_s, 3),
+                      "total": round(cell_s + time.time() - writing[0], 3),
                       "fit_total": round(sum(float(rows[0].get("fit_s") or 0.0)
-                                             for rows, _ in done if rows), 3)},
+                                             for rows, _ in done if rows), 3),
+                      "fit_cpu": round(sum(float(rows[0].get("fit_cpu_s") or 0.0)
+                                           for rows, _ in done if rows), 3),
+                      **{k: v for k, v in (costs or {}).items() if k != "by_learner"},
+                      "writing": round(time.time() - writing[0], 3),
+                      "writing_cpu": round(time.thread_time() - writing[1], 3)},
+        "cost_by_learner": (costs or {}).get("by_learner", {}),
     }
     io.write_json(out / "manifest.json", manifest)
     io.write_text(out / "summary.md", outputs.summary_markdown(protocol, table, claims, manifest))

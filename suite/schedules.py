@@ -169,10 +169,11 @@ VERDICTS = {"ok": {},
                                 "(a miss rate of 100 %), so no error statistics"}}
 
 
-def _rows(data: Data, evaluated: dict, n_seen: int, fit_s: float, columns: dict) -> list[dict]:
+def _rows(data: Data, evaluated: dict, n_seen: int, fit_s: float, fit_cpu_s: float,
+          columns: dict) -> list[dict]:
     return [{"split": split, "n_train": n_seen, "quantity": data.quantity, "unit": data.unit,
              **stats, "noise": data.noise, "range": data.range, "fit_s": fit_s,
-             "predict_s": predict_s, **columns, **data.columns,
+             "fit_cpu_s": fit_cpu_s, "predict_s": predict_s, **columns, **data.columns,
              **(VERDICTS[verdict] if isinstance(verdict, str) else verdict)}
             for split, (stats, predict_s, verdict) in evaluated.items()]
 
@@ -214,12 +215,15 @@ def batch(cell, data: Data):
     refuse_impossible_fit(model, data)
     if cell.record and "keep_history" in getattr(model, "get_params", dict)():
         model.set_params(keep_history=True)  # iterative learners: the net at every iteration
-    t0 = time.perf_counter()
+    # fit_s is wall time, fit_cpu_s the process's CPU time (one BLAS thread in a worker): the
+    # wall time of cells that share a core with others counts the others' work too
+    t0, c0 = time.perf_counter(), time.process_time()
     model.fit(data.X, data.Y)
-    fit_s = time.perf_counter() - t0
+    fit_s, fit_cpu_s = time.perf_counter() - t0, time.process_time() - c0
     evaluated, arrays = evaluate(model.predict, data, cell.record)
     extra = {"est_fit_s": est_fit_s} if budget is not None else {}
-    rows = _rows(data, evaluated, n_train, fit_s, {**model_columns(model, data, n_train), **extra})
+    rows = _rows(data, evaluated, n_train, fit_s, fit_cpu_s,
+                 {**model_columns(model, data, n_train), **extra})
     artifacts = {}
     if cell.record:
         artifacts = {**arrays, "train": {"X": data.X, "observed": data.Y}, **data.artifacts}
@@ -260,13 +264,13 @@ def online(cell, data: Data):
     model = new_model(cell, data)
     every = p.get("checkpoints", "log") == "every"
     marks = set() if every else set(checkpoints(n_total, int(p.get("n_checkpoints", 20))).tolist())
-    rows, artifacts, fit_s = [], {}, 0.0
+    rows, artifacts, fit_s, fit_cpu_s = [], {}, 0.0, 0.0
     trace = np.full((len(data.trace[0]), data.Y.shape[1]) if data.trace else (0,), np.nan)
 
     def measure(n_seen, predict, at_time):
         evaluated, arrays = evaluate(predict, data, cell.record)
         extra = {} if at_time is None else {"time_s": at_time}
-        rows.extend(_rows(data, evaluated, n_seen, fit_s,
+        rows.extend(_rows(data, evaluated, n_seen, fit_s, fit_cpu_s,
                           {**extra, **model_columns(model, data, n_seen)}))
         if cell.record:
             artifacts.update(arrays)
@@ -292,9 +296,10 @@ def online(cell, data: Data):
         predict_trace(0, start)
     for lo in range(0, n_total, size):
         hi = min(n_total, lo + size)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         model.partial_fit(data.X[lo:hi], data.Y[lo:hi])
         fit_s += time.perf_counter() - t0
+        fit_cpu_s += time.process_time() - c0
         predict_trace(hi, model.predict)
         if every or any(lo < c <= hi for c in marks):
             measure(hi, model.predict, None if data.times is None else float(data.times[hi - 1]))

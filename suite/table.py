@@ -17,7 +17,8 @@ from .metrics import STATS
 
 LEAD_COLUMNS = ["protocol", "learner", "robot", "n_train", "split", "repetition", "quantity",
                 "unit", *STATS, "noise", "range", "fit_s", "predict_s", "status"]
-TIMING_COLUMNS = ["fit_s", "predict_s", "est_fit_s"]
+# times: wall (fit_s, predict_s, est_fit_s) and CPU (fit_cpu_s); they differ between runs
+TIMING_COLUMNS = ["fit_s", "fit_cpu_s", "predict_s", "est_fit_s"]
 STATS_AND_NOISE = (*STATS, "noise", "range")
 STATUSES = ("ok", "error", "invalid", "timeout", "out-of-memory", "crashed", "skipped")
 # how the reason of a cell skipped for a missing optional package begins (suite.schedules.require)

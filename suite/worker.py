@@ -10,6 +10,7 @@ package is not installed) gets status "skipped" with the reason.
 """
 from __future__ import annotations
 
+import time
 import traceback
 import warnings
 from pathlib import Path
@@ -23,7 +24,7 @@ from threadpoolctl import threadpool_limits
 
 from . import schedules
 from .loading import load_callable
-from .protocol import WARNINGS, Cell  # noqa: F401 - WARNINGS: the runner's too
+from .protocol import TIMING, WARNINGS, Cell  # noqa: F401 - WARNINGS: the runner's too
 
 
 def _base(cell: Cell) -> dict:
@@ -47,14 +48,17 @@ def run_cell(cell: Cell):
     """(index, rows, artifacts): rows carry the cell's parameters; an exception becomes rows
     with status 'error' and the message, so a sweep always has a row for every cell. The
     warnings the cell raised are collected (artifacts[WARNINGS], each once), not printed
-    through the progress display."""
+    through the progress display. Its cost is artifacts[TIMING]: the CPU seconds of this process
+    (`time.process_time`; one BLAS thread, so that is the cell's work) and the wall seconds
+    (which also count whatever else ran on the core), data, fit and evaluation together."""
+    t0, c0 = time.perf_counter(), time.process_time()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         index, rows, artifacts = _run_cell(cell)
     seen = list(dict.fromkeys(f"{w.category.__name__}: {w.message} ({Path(w.filename).name}:"
                               f"{w.lineno})" for w in caught))
-    if seen:
-        artifacts = {**artifacts, WARNINGS: seen}
+    timing = {"cpu_s": time.process_time() - c0, "wall_s": time.perf_counter() - t0}
+    artifacts = {**artifacts, TIMING: timing, **({WARNINGS: seen} if seen else {})}
     return index, rows, artifacts
 
 

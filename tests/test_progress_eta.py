@@ -24,12 +24,17 @@ class Bar:
 
 def test_a_protocols_committed_cell_time_and_the_cells_sample_count_set_its_cost():
     m = json.loads((ROOT / "results" / "fig-6.3a" / "manifest.json").read_text())
-    mean = m["timings_s"]["cells"] / m["cells"]
     small, large = cell("fig-6.3a", n_train=100), cell("fig-6.3a", n_train=900)
     costs = runner.expected_costs([small, large])
-    # shares of the mean sample count (500): 0.2 and 1.8
-    assert abs(costs[id(small)] - 0.2 * mean) < 1e-12
-    assert abs(costs[id(large)] - 1.8 * mean) < 1e-12
+    mine = m.get("cost_by_learner", {}).get("kbm-llms")
+    if mine:   # the learner's committed CPU per cell, by sample count against its mean there
+        mean = mine["cpu_s"] / mine["cells"]
+        shares = (100 / mine["mean_size"], 900 / mine["mean_size"])
+    else:      # a manifest from before cells recorded their CPU: the protocol's window per cell,
+        mean = m["timings_s"]["cells"] / m["cells"]
+        shares = (0.2, 1.8)   # shares of the mean sample count of the two cells (500)
+    assert abs(costs[id(small)] - shares[0] * mean) < 1e-12
+    assert abs(costs[id(large)] - shares[1] * mean) < 1e-12
     # a protocol without a committed run costs what the median protocol of the stream costs
     other = cell("no-such-protocol")
     costs = runner.expected_costs([small, other])

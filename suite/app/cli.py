@@ -86,8 +86,12 @@ def parse_overrides(items) -> dict:
 
 
 def cmd_run(args) -> int:
+    import time
+
     import protocols
     from .. import runner
+
+    started = time.time()
 
     targets = list(protocols.available().values()) if args.protocol == "all" else [
         protocols.get(args.protocol)]
@@ -170,12 +174,16 @@ def cmd_run(args) -> int:
         else:
             # one stream of all the protocols' cells, each protocol's outputs written (and
             # reported) as soon as its cells are in
+            stats: dict = {}
             with _bar(sum(len(p.cells) for p in plans), "all protocols",
                       not args.quiet) as overall:
                 results = runner.run_many(plans, jobs=args.jobs, cache=cache,
                                           scheduler=client, bar=overall,
-                                          on_done=_report)
+                                          on_done=_report, stats=stats)
             print(closing_table(results), flush=True)
+            if args.protocol == "all":
+                from . import costs
+                costs.write_run_record(out, results, stats, args, started)
     except runner.Interrupted as exc:
         print(f"bodyschema: {exc}", file=sys.stderr)
         return 130
@@ -415,7 +423,14 @@ def cmd_report(args) -> int:
     io.write_text(out / "REPRODUCTION.md", report.reproduction_report(out))
     io.write_text(out / "GALLERY.md", report.gallery(out))
     io.write_text(out / "index.html", html_report.html_report(out))
-    print(f"wrote {out / 'REPRODUCTION.md'}, {out / 'GALLERY.md'} and {out / 'index.html'}")
+    wrote = [out / "REPRODUCTION.md", out / "GALLERY.md", out / "index.html"]
+    from . import costs
+    repo = Path(__file__).resolve().parents[2]
+    # the committed results' cost is stated in the README, from their manifests (never typed)
+    if out.resolve() == (repo / "results").resolve() and costs.sync_readme(repo / "README.md",
+                                                                           out):
+        wrote.append(repo / "README.md")
+    print(f"wrote {', '.join(map(str, wrote[:-1]))} and {wrote[-1]}")
     return 0
 
 

@@ -75,7 +75,8 @@ def reproduction_report(out_dir) -> str:
             body.append(f"| {c['id']} | {c.get('reading', 'primary')} | {c['learner']} | "
                         f"{shown(c)} | {format_value(c['measured'])} | "
                         f"{c['criterion']}{threshold(c)}.{note} |")
-    return "\n".join(head + body) + "\n"
+    from .costs import cost_section
+    return "\n".join(head + [""] + cost_section(out_dir) + body) + "\n"
 
 
 def gallery(out_dir) -> str:

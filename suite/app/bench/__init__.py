@@ -7,8 +7,9 @@ from __future__ import annotations
 
 
 def _benches() -> dict:
+    from .. import costs
     from . import baselines, decomposition, kbm, lwpr, new_baselines, reruns, sweeps
-    return {"kbm-llms": kbm.bench_kbm_llms, "kbm-delta": kbm.bench_kbm_delta,
+    return {"costs": costs.bench, "kbm-llms": kbm.bench_kbm_llms, "kbm-delta": kbm.bench_kbm_delta,
             "kbm-pls": kbm.bench_kbm_pls, "kbm-symmetry": kbm.bench_kbm_symmetry,
             "dbm": kbm.bench_dbm, "baselines": baselines.bench, "lwpr": lwpr.bench,
             "decomposition": decomposition.bench, "sweeps": sweeps.bench,
