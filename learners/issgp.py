@@ -51,6 +51,24 @@ def _cholesky_rank1(R, Phi):
                 x[j] = c * x[j] - s * R[k, j]
 
 
+# A batch of at least this many samples per row of R (2D) updates R by one factorization of
+# R^T R + Phi^T Phi (BLAS: about n m^2 + m^3 / 3 flops, m = 2D) instead of n rank-1 updates
+# (n m^2 scalar steps with a division each): the same factor, up to rounding (the upper
+# Cholesky factor with a positive diagonal is unique). Measured on one core at D = 300 with
+# 10,000 samples: 0.4 s against 4.8 s (`make bench` new-baselines). Online protocols hand
+# partial_fit one sample or a small batch at a time, and keep the rank-1 update.
+DIRECT_UPDATE_SHARE = 0.5
+
+
+def _cholesky_direct(R, Phi):
+    """The upper factor of R^T R + Phi^T Phi (R (m, m) upper, Phi (n, m)), by one Cholesky."""
+    from scipy.linalg import blas, cholesky
+
+    A = blas.dsyrk(1.0, Phi, trans=1, lower=0)        # Phi^T Phi, upper triangle
+    A += blas.dsyrk(1.0, R, trans=1, lower=0)         # R^T R, upper triangle
+    return cholesky(A, lower=False, overwrite_a=True, check_finite=False)
+
+
 class ISSGP(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
     """I-SSGP: random Fourier features by recursive least squares (Gijsberts & Metta 2013).
 
@@ -133,7 +151,10 @@ class ISSGP(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
             raise ValueError(f"y must have {self.projections_.shape[1]} outputs as before, got "
                              f"{Y.shape[1]}")
         Phi = self.features(X)
-        _cholesky_rank1(self.cholesky_, np.ascontiguousarray(Phi))
+        if len(Phi) >= DIRECT_UPDATE_SHARE * len(self.cholesky_):
+            self.cholesky_ = _cholesky_direct(self.cholesky_, Phi)
+        else:
+            _cholesky_rank1(self.cholesky_, np.ascontiguousarray(Phi))
         self.projections_ += Phi.T @ Y
         R = self.cholesky_
         self.weights_ = solve_triangular(R, solve_triangular(R, self.projections_, trans="T"))
