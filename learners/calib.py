@@ -120,24 +120,41 @@ class KinematicParameters:
         m.site_pos[self.site_id] = self.site0 + site
 
     def _frames(self, Q, p, full: bool):
-        """Site positions (n, 3) and, with `full`, the frames the Jacobian needs."""
+        """Site positions (n, 3) and, with `full`, the frames the Jacobian needs.
+
+        One mj_kinematics per sample: the loop body only copies in and out of views of the
+        MjData arrays taken once (their memory stays put), the offsets added to all samples at
+        once: the same floating-point operations as per sample, without the per-sample cost of
+        MjData's attribute look-ups and fancy indexing (about half a fit of `offsets`)."""
         self._set(p)
         m, d = self.model, self.data
         offsets = self.split(p)[0]
         n = len(Q)
         P = np.empty((n, 3))
-        if full:
-            xpos, xmat = np.empty((n, m.nbody, 3)), np.empty((n, m.nbody, 9))
-            anchor, axis = np.empty((n, self.n_dof, 3)), np.empty((n, self.n_dof, 3))
-        for i in range(n):
-            d.qpos[self.qpos_adr] = Q[i] + offsets
-            mujoco.mj_kinematics(m, d)
-            P[i] = d.site_xpos[self.site_id]
-            if full:
-                xpos[i], xmat[i] = d.xpos, d.xmat
-                anchor[i], axis[i] = d.xanchor[self.joint_ids], d.xaxis[self.joint_ids]
+        Qo = Q + offsets
+        qpos, site = d.qpos, d.site_xpos[self.site_id]
+        adr = self.qpos_adr
+        a0 = int(adr[0]) if len(adr) else 0
+        span = slice(a0, a0 + len(adr)) if np.array_equal(adr, np.arange(a0, a0 + len(adr))) \
+            else adr
+        kinematics = mujoco.mj_kinematics
         if not full:
+            for i in range(n):
+                qpos[span] = Qo[i]
+                kinematics(m, d)
+                P[i] = site
             return P, None
+        xpos, xmat = np.empty((n, m.nbody, 3)), np.empty((n, m.nbody, 9))
+        anchor, axis = np.empty((n, self.n_dof, 3)), np.empty((n, self.n_dof, 3))
+        d_xpos, d_xmat, d_anchor, d_axis = d.xpos, d.xmat, d.xanchor, d.xaxis
+        ids = self.joint_ids
+        for i in range(n):
+            qpos[span] = Qo[i]
+            kinematics(m, d)
+            P[i] = site
+            xpos[i], xmat[i] = d_xpos, d_xmat
+            np.take(d_anchor, ids, axis=0, out=anchor[i])
+            np.take(d_axis, ids, axis=0, out=axis[i])
         return P, (xpos, xmat.reshape(n, m.nbody, 3, 3), anchor, axis)
 
     def positions(self, Q, p):
