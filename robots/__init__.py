@@ -157,10 +157,15 @@ class Robot:
         """Site positions (n_samples, 3) in m."""
         Q = self.check_q(Q)
         out = np.empty((len(Q), 3))
-        # MuJoCo has no batched kinematics; one mj_kinematics call costs about a microsecond.
+        # MuJoCo has no batched kinematics; one mj_kinematics call costs about a microsecond,
+        # so the loop body only copies through views of MjData taken once (its memory stays put)
+        m, d = self.model, self._data
+        qpos, site, adr = d.qpos, d.site_xpos[self.site_id], self.qpos_adr
+        kinematics = mujoco.mj_kinematics
         for i, q in enumerate(Q):
-            self._kinematics(q)
-            out[i] = self._data.site_xpos[self.site_id]
+            qpos[adr] = q
+            kinematics(m, d)
+            out[i] = site
         return out
 
     def fk_pose(self, Q) -> np.ndarray:
