@@ -134,9 +134,9 @@ PROTOCOL = Protocol(
               claims.lowest("kbm-", "extra", where={"noise_deg": 0.0}), scope="run",
               reading=WITH_NEW, note=NEW_NOTE),
         Claim("kbm-cheaper-than-gpr", "(KBM learning is linear least squares with 3^d "
-              "parameters per output)", "kbm-llms fits faster than GPR at every m where both "
+              "parameters per output)", "kbm-llms fits faster (CPU time) than GPR at every m where both "
               "ran; measured: fit time, predict time and model size per learner",
-              claims.compare(KBM, GPR, "intra", stat="fit_s"), scope="run"),
+              claims.compare(KBM, GPR, "intra", stat="fit_cpu_s"), scope="run"),
     ),
     figure=figure,
 )

@@ -41,9 +41,9 @@ def figure(table, protocol, artifacts):
         part = ok[ok["robot"] == robot]
         for c, (split, what) in enumerate((("intra", "interpolation error (mm)"),
                                            ("extra", "extrapolation error (mm)"),
-                                           ("intra", "fit time (s)"))):
+                                           ("intra", "fit CPU time (s)"))):
             ax = axes[r][c]
-            col = "fit_s" if c == 2 else "mean"
+            col = "fit_cpu_s" if c == 2 else "mean"
             for si, sigma in enumerate(sigmas):
                 rows = part[(part["split"] == split) & (part["noise_deg"] == sigma)]
                 vals = [float(rows[rows["learner"] == n][col].mean()) if (rows["learner"] == n).any()

@@ -57,7 +57,7 @@ def figure(table, protocol, artifacts):
         part = ok[ok["change"] == change]
         for c, (split, col, what) in enumerate((("intra", "mean", "interpolation error (mm)"),
                                                 ("extra", "mean", "extrapolation error (mm)"),
-                                                ("intra", "fit_s", "fit time (s)"))):
+                                                ("intra", "fit_cpu_s", "fit CPU time (s)"))):
             ax = axes[r][c]
             for i, (name, rows) in enumerate(part[part["split"] == split].groupby(
                     "learner", sort=False)):
