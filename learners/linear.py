@@ -45,11 +45,16 @@ def least_squares(B: np.ndarray, Y: np.ndarray, solver: str):
     "lstsq": SVD, the minimum-norm solution when B has fewer rows than columns; "cholesky":
     the normal equations, for B of full column rank; "auto": "cholesky" where B has at least as
     many rows as columns and its scaled normal matrix is well-conditioned (LAPACK's estimate
-    rcond >= AUTO_MIN_RCOND), "lstsq" otherwise."""
+    rcond >= AUTO_MIN_RCOND), else pivoted QR where B is of full column rank (`_pivoted_qr`),
+    "lstsq" otherwise."""
     if solver == "auto":
         if B.shape[0] >= B.shape[1]:
             try:
                 return _normal_equations(B, Y, AUTO_MIN_RCOND)
+            except np.linalg.LinAlgError:
+                pass
+            try:   # ill-conditioned but of full rank: Householder QR, not the SVD
+                return _pivoted_qr(B, Y)
             except np.linalg.LinAlgError:
                 pass
         solver = "lstsq"
@@ -67,6 +72,26 @@ def least_squares(B: np.ndarray, Y: np.ndarray, solver: str):
 # the corrected semi-normal equations agree with the SVD to ~1e-12 relative; below it "auto"
 # takes the SVD. Measured: KBM at d = 6 on Theta(45 deg) with 1000-5000 samples, 1e-7 to 1e-9.
 AUTO_MIN_RCOND = 1e-10
+
+
+# Pivoted QR's diagonal |R_kk| / |R_11| below this leaves the problem to the SVD (numerically
+# rank-deficient: the SVD's minimum-norm solution drops singular values below about 1e-12 of
+# the largest, and |R_kk| estimates them only to a modest factor, hence the margin).
+QR_MIN_DIAG = 1e-9
+
+
+def _pivoted_qr(B, Y):
+    """(C, rank) of full column rank B by Householder QR with column pivoting (LAPACK geqp3),
+    backward stable like the SVD and some 3x cheaper on the tall matrices that reach it (the
+    normal equations refused as ill-conditioned, e.g. the dynamic KBM's Coriolis columns);
+    LinAlgError when |R_kk| says B is numerically rank-deficient."""
+    Q, R, piv = scipy.linalg.qr(B, mode="economic", pivoting=True, check_finite=False)
+    diag = np.abs(np.diag(R))
+    if not diag.size or not diag[-1] > QR_MIN_DIAG * diag[0]:
+        raise np.linalg.LinAlgError("numerically rank-deficient")
+    C = np.empty((B.shape[1],) + Y.shape[1:])
+    C[piv] = scipy.linalg.solve_triangular(R, Q.T @ Y, check_finite=False)
+    return C, B.shape[1]
 
 
 def _normal_equations(B, Y, min_rcond: float):
