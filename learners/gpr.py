@@ -5,7 +5,8 @@ import math
 from numbers import Integral, Real
 
 import numpy as np
-from scipy.linalg import cho_solve, cholesky, lapack
+from numba import njit
+from scipy.linalg import cho_solve, lapack
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Product, Sum, WhiteKernel
@@ -40,6 +41,83 @@ def _scaled_rbf_plus_white(kernel):
     return kernel.k1.k1, kernel.k1.k2, kernel.k2
 
 
+@njit(cache=True)
+def _neg_half_sq_dists(ZT):
+    """-0.5 ||z_i - z_j||^2 for every pair i > j of the columns of ZT (d, m), column by column
+    of the lower triangle (j = 0, i = 1..m-1; j = 1, i = 2..m-1; ...). Each pair sums over the
+    inputs k = 0..d-1 in turn, as scipy's pdist, so that np.exp of it is bit for bit
+    scikit-learn's RBF entry; the loops run over i, contiguous."""
+    d, m = ZT.shape
+    out = np.empty(m * (m - 1) // 2)
+    p = 0
+    for j in range(m - 1):
+        n = m - 1 - j
+        seg = out[p:p + n]
+        row = ZT[0, j + 1:]
+        zj = ZT[0, j]
+        for i in range(n):
+            t = row[i] - zj
+            seg[i] = t * t
+        for k in range(1, d):
+            row = ZT[k, j + 1:]
+            zj = ZT[k, j]
+            for i in range(n):
+                t = row[i] - zj
+                seg[i] += t * t
+        for i in range(n):
+            seg[i] *= -0.5
+        p += n
+    return out
+
+
+@njit(cache=True)
+def _fill_lower(KT, Kr, constant, diagonal):
+    """The lower triangle of K from the RBF entries Kr (as from _neg_half_sq_dists): constant *
+    Kr off the diagonal, diagonal (m,) on it. KT is K's transpose (C-ordered: K is
+    Fortran-ordered), row j of KT column j of K; the strictly upper triangle of K is left as it
+    is, unread by LAPACK's lower-triangle routines."""
+    m = KT.shape[0]
+    p = 0
+    for j in range(m):
+        KT[j, j] = diagonal[j]
+        n = m - 1 - j
+        col = KT[j, j + 1:]
+        seg = Kr[p:p + n]
+        for i in range(n):
+            col[i] = constant * seg[i]
+        p += n
+
+
+@njit(cache=True)
+def _weight_matrix(M, K_inv, Kr, constant, n_out):
+    """M = W * c Kr in place, W = A A^T - n_out K^-1, from M = A A^T on entry, K^-1 in the
+    lower triangle of K_inv (Fortran-ordered, as dpotri leaves it) and the RBF entries Kr (as
+    from _neg_half_sq_dists; Kr_ii = 1); returns the diagonal of W.
+
+    Bit for bit the matrix numpy made in place before (n_out K^-1 stored as its lower triangle
+    T, zero above: M -= T; M -= T.T; M[diagonal] += diag(T); trace; M *= c Kr): one subtraction
+    off the diagonal, ((M_ii - t_ii) - t_ii) + t_ii on it, so that the gradient sums (numpy's
+    and BLAS's, of the same M) and so the optimizer's path and the fit are unchanged. One pass
+    down the columns of the lower triangle, each entry of K^-1 and Kr read once for both M_ij
+    and M_ji."""
+    m = M.shape[0]
+    w_diagonal = np.empty(m)
+    p = 0
+    for j in range(m):
+        t = K_inv[j, j] * n_out
+        w = ((M[j, j] - t) - t) + t
+        w_diagonal[j] = w
+        M[j, j] = w * constant
+        row = M[j]
+        for i in range(j + 1, m):
+            t = K_inv[i, j] * n_out
+            ckr = constant * Kr[p]
+            p += 1
+            M[i, j] = (M[i, j] - t) * ckr
+            row[i] = (row[i] - t) * ckr
+    return w_diagonal
+
+
 class _GaussianProcessRegressor(GaussianProcessRegressor):
     """scikit-learn's GaussianProcessRegressor with a hand-written likelihood gradient for
     ConstantKernel * RBF + WhiteKernel; everything else (the optimizer and its restarts,
@@ -51,6 +129,18 @@ class _GaussianProcessRegressor(GaussianProcessRegressor):
     3 outputs a fit took ~48 s, nearly all of it there. For this kernel the same gradient needs
     only m x m matrices and one (m, m) @ (m, d) product: per evaluation a Cholesky
     factorization, an inversion from it (dpotri) and O(m^2 d) more, some 6x faster a fit.
+
+    How, and what it costs: K's lower triangle alone is built by numba loops
+    (_neg_half_sq_dists, numpy's exp, _fill_lower) in one Fortran-ordered array, which LAPACK's
+    dpotrf and then dpotri overwrite in place (no copies, no cleaning of the other triangle);
+    W * c Kr is made in place from A A^T in one pass over that triangle (_weight_matrix). Each
+    floating-point operation is the one scikit-learn's kernel and the numpy version of this
+    gradient (m x m temporaries: kernel products, copies, strided transposes) made, so the
+    likelihood, the gradient and with them the optimizer's path and the fit are bit for bit
+    unchanged (tests/test_gpr_gradient.py). Measured on one BLAS thread at m = 1000 (d = 6-7,
+    3 outputs) on the hyper-parameters a fit visits: 33-37 ms CPU an evaluation, against 40-52
+    ms for the numpy version; 27 ms of it are dpotrf (9 ms) and dpotri (18 ms), which bound it
+    (the rest: 1.6 ms for K, 1 ms for A = K^-1 Y, 3 ms for the gradient).
     """
 
     def log_marginal_likelihood(self, theta=None, eval_gradient=False, clone_kernel=True):
@@ -61,6 +151,8 @@ class _GaussianProcessRegressor(GaussianProcessRegressor):
         gradient is 0.5 tr(W dK/dtheta_j): 0.5 sum(W * c Kr) for log c, 0.5 s tr(W) for log s
         and, with M = W * c Kr (elementwise, symmetric), r = M 1 and z_k = x_k / l_k,
         sum_i z_ik^2 r_i - z_k^T M z_k for log l_k (the sum over k for an isotropic RBF).
+        K is bit for bit scikit-learn's (the same squared distances, numpy's exp, the same
+        products and diagonal sums), and so is the likelihood.
         """
         if theta is None or not eval_gradient or _scaled_rbf_plus_white(self.kernel_) is None:
             return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
@@ -69,19 +161,26 @@ class _GaussianProcessRegressor(GaussianProcessRegressor):
         else:
             kernel = self.kernel_
             kernel.theta = theta
-        _, rbf, white = _scaled_rbf_plus_white(kernel)
+        constant, rbf, white = _scaled_rbf_plus_white(kernel)
         X = self.X_train_
         length_scale = np.asarray(rbf.length_scale, dtype=float)
-        if length_scale.ndim > 1 or length_scale.size not in (1, X.shape[1]):
+        if (X.ndim != 2 or X.dtype != np.float64 or length_scale.ndim > 1
+                or length_scale.size not in (1, X.shape[1])):
             return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
 
-        cKr = kernel.k1(X)  # c * Kr, bit for bit the first term of scikit-learn's K
-        K = cKr.copy()
-        K[np.diag_indices_from(K)] += white.noise_level
-        K[np.diag_indices_from(K)] += self.alpha
-        try:
-            L = cholesky(K, lower=True, check_finite=False, overwrite_a=True)
-        except np.linalg.LinAlgError:
+        # K as scikit-learn builds it: exp(-0.5 * pdist(X / l, "sqeuclidean")) times c off the
+        # diagonal, (c * 1 + s) + alpha on it. Only its lower triangle is filled, in a
+        # Fortran-ordered array that LAPACK factorizes and then inverts in place (the routines
+        # for the lower triangle never read the upper one); the RBF entries stay in Kr.
+        ZT = np.ascontiguousarray((X / length_scale).T)
+        Kr = _neg_half_sq_dists(ZT)
+        np.exp(Kr, out=Kr)
+        c = float(constant.constant_value)
+        m = X.shape[0]
+        K = np.empty((m, m), order="F")
+        _fill_lower(K.T, Kr, c, np.full(m, c + white.noise_level) + self.alpha)
+        L, info = lapack.dpotrf(K, lower=1, clean=0, overwrite_a=1)
+        if info != 0:  # not positive definite, where scikit-learn's cholesky raises
             return -np.inf, np.zeros_like(theta)
 
         y_train = self.y_train_
@@ -95,18 +194,12 @@ class _GaussianProcessRegressor(GaussianProcessRegressor):
         log_likelihood = log_likelihood_dims.sum(axis=-1)
 
         # K^-1 from the Cholesky factor by LAPACK's dpotri, half the time of cho_solve against
-        # the identity: it fills the lower triangle and leaves the upper one as in L, zero
-        K_inv_lower, info = lapack.dpotri(L, lower=1)
+        # the identity: it overwrites the lower triangle of L with that of K^-1
+        K_inv, info = lapack.dpotri(L, lower=1, overwrite_c=1)
         if info != 0:  # a zero on L's diagonal, which a successful factorization never leaves
             return -np.inf, np.zeros_like(theta)
-        n_out = y_train.shape[1]
-        K_inv_lower *= n_out
-        M = alpha @ alpha.T  # W = alpha alpha^T - n_out K^-1, K^-1 = lower + lower^T - diagonal
-        M -= K_inv_lower
-        M -= K_inv_lower.T
-        M[np.diag_indices_from(M)] += np.diag(K_inv_lower)
-        trace_W = np.trace(M)
-        M *= cKr
+        M = alpha @ alpha.T  # numpy's product as before (BLAS's rounding), then W * c Kr in place
+        trace_W = _weight_matrix(M, K_inv, Kr, c, float(y_train.shape[1])).sum()  # = np.trace(W)
         r = M.sum(axis=1)
         # 0.5 sum_ij M_ij (z_ik - z_jk)^2 expanded; the expansion cancels to round-off times
         # (spread of z_k)^2, so z is centred (the differences do not change)
@@ -150,10 +243,10 @@ class GaussianProcess(FiniteMultiOutputMixin, RegressorMixin, BaseEstimator):
         are in units of each output's spread.
     max_samples : int, default 1000
         Largest number of samples fitted exactly; above it, the subset-of-data approximation.
-        Marginal-likelihood fits with restarts take about 100 likelihood evaluations of cost
-        O(m^3): measured here on one BLAS thread, 8 s at m = 1,000 (3 outputs) and 75 s at
-        m = 2,000 (with scikit-learn's own gradient: 46 s, and some 15 minutes measured at
-        2,000 before); sweeps default to 1,000.
+        Marginal-likelihood fits with restarts take some 100-300 likelihood evaluations of
+        cost O(m^3): measured here on one BLAS thread, 4-11 s at m = 1,000 (3 outputs) and
+        75 s at m = 2,000 (4 outputs; 284 evaluations), where scikit-learn's own gradient took
+        46 s at 1,000 and some 15 minutes at 2,000; sweeps default to 1,000.
     random_state : int, RandomState or None, default 0
         Seed of the optimizer restarts and of the subset; the default keeps fits deterministic.
 
