@@ -137,7 +137,7 @@ def _mean_cell_s(protocol_id: str) -> float | None:
 def _learner_cost(protocol_id: str, learner: str) -> tuple[float, float | None] | None:
     """(mean CPU seconds per cell, mean sample count) of `learner`'s cells in the protocol's
     committed run, None when the manifest does not have them."""
-    entry = _committed(protocol_id).get("cost_by_learner", {}).get(learner)
+    entry = _committed(protocol_id).get("timings_s", {}).get("by_learner", {}).get(learner)
     try:
         n, cpu = int(entry["cells"]), float(entry["cpu_s"])
         size = entry.get("mean_size")
@@ -946,8 +946,9 @@ def _write_outputs(plan: Plan, done, artifacts, table, failed, skipped, cached, 
                                            for rows, _ in done if rows), 3),
                       **{k: v for k, v in (costs or {}).items() if k != "by_learner"},
                       "writing": round(time.time() - writing[0], 3),
-                      "writing_cpu": round(time.thread_time() - writing[1], 3)},
-        "cost_by_learner": (costs or {}).get("by_learner", {}),
+                      "writing_cpu": round(time.thread_time() - writing[1], 3),
+                      # what `expected_costs` reads back to order the next run's stream
+                      "by_learner": (costs or {}).get("by_learner", {})},
     }
     io.write_json(out / "manifest.json", manifest)
     io.write_text(out / "summary.md", outputs.summary_markdown(protocol, table, claims, manifest))

@@ -37,7 +37,7 @@ def test_every_cell_records_its_cpu_and_the_manifest_sums_them(smoke_run):
     assert t["startup_cpu"] > 0.2
     assert t["worker_peak_mb"] > 50
     assert t["writing"] > 0 and t["writing_cpu"] >= 0
-    by = m["cost_by_learner"]
+    by = m["timings_s"]["by_learner"]
     assert set(by) == set(res.table["learner"])
     assert sum(v["cells"] for v in by.values()) == m["cells"]
     assert abs(sum(v["cpu_s"] for v in by.values()) - t["cells_cpu"]) < 0.01
@@ -65,9 +65,10 @@ def test_expected_cost_reads_the_learners_cpu_in_the_committed_manifest(tmp_path
     folder = tmp_path / "p-1"
     folder.mkdir()
     (folder / "manifest.json").write_text(json.dumps({
-        "cells": 4, "timings_s": {"cells": 400.0, "cells_cpu": 40.0, "timed_cells": 4},
-        "cost_by_learner": {"gpr": {"cells": 2, "cpu_s": 36.0, "mean_size": 100.0},
-                            "kbm-llms": {"cells": 2, "cpu_s": 4.0, "mean_size": None}}}))
+        "cells": 4, "timings_s": {
+            "cells": 400.0, "cells_cpu": 40.0, "timed_cells": 4,
+            "by_learner": {"gpr": {"cells": 2, "cpu_s": 36.0, "mean_size": 100.0},
+                           "kbm-llms": {"cells": 2, "cpu_s": 4.0, "mean_size": None}}}}))
     monkeypatch.setattr(runner, "RESULTS", tmp_path)
     runner._committed.cache_clear()
     try:

@@ -26,7 +26,7 @@ def test_a_protocols_committed_cell_time_and_the_cells_sample_count_set_its_cost
     m = json.loads((ROOT / "results" / "fig-6.3a" / "manifest.json").read_text())
     small, large = cell("fig-6.3a", n_train=100), cell("fig-6.3a", n_train=900)
     costs = runner.expected_costs([small, large])
-    mine = m.get("cost_by_learner", {}).get("kbm-llms")
+    mine = m["timings_s"].get("by_learner", {}).get("kbm-llms")
     if mine:   # the learner's committed CPU per cell, by sample count against its mean there
         mean = mine["cpu_s"] / mine["cells"]
         shares = (100 / mine["mean_size"], 900 / mine["mean_size"])
