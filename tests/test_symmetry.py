@@ -255,6 +255,65 @@ def test_capacitance_is_the_dense_woodbury_matrix():
     assert (np.abs(K[low] - oracle[low]) <= 2 * gamma * size[low]).all()
 
 
+def capacitance_by_rows(Ginv, tri, E, diag):
+    """The capacitance summed as _capacitance documents it, one column and one coordinate at a
+    time, in numpy (each elementwise operation rounded once, as compiled code rounds it)."""
+    n_res, _, n_out = E.shape
+    t = np.concatenate([tri, tri])  # rows: the r_delta of every triangle, then the r_alpha
+    # TT[k][v, i] = (J_k Ginv)[i, v] = E[i, 0, k] Ginv[v, a_i] + E[i, 1, k] Ginv[v, b_i] + ...
+    TT = [E[:, 0, k] * Ginv[:, t[:, 0]] + E[:, 1, k] * Ginv[:, t[:, 1]]
+          + E[:, 2, k] * Ginv[:, t[:, 2]] for k in range(n_out)]
+    K = np.zeros((n_res, n_res))
+    for j in range(n_res):
+        for k in range(n_out):
+            a0, a1, a2 = (TT[k][t[j, c], j:] for c in range(3))
+            K[j:, j] += E[j, 0, k] * a0 + E[j, 1, k] * a1 + E[j, 2, k] * a2
+        K[j, j] += diag
+    return K
+
+
+@pytest.mark.parametrize("n_out", [3, 2])  # the registers of three coordinates, and the loop
+def test_capacitance_sums_in_its_documented_order(n_out):
+    """Bit for bit: the fits amplify the last bit of K (see the bench), so the compiled kernel
+    must keep the order of its sums whatever its loops share."""
+    from learners.kbm import symmetry
+    obj, J, E, _, _ = normal_equations(4, 200, seed=11)
+    Ginv = np.linalg.inv(obj._gram())
+    Ginv = 0.5 * (Ginv + Ginv.T)
+    E = np.ascontiguousarray(E[:, :, :n_out])
+    E[::7] = -0.0  # sums of -0 products: 0 + (-0) is +0, so the sums must start from 0 too
+    K = symmetry._capacitance(Ginv, obj.tri, E, 1.0 / obj.w_sym)
+    low = np.tril_indices(len(K))
+    oracle = capacitance_by_rows(Ginv, obj.tri, E, 1.0 / obj.w_sym)
+    assert np.array_equal(K[low].view(np.int64), oracle[low].view(np.int64))
+    with pytest.raises(ValueError, match="r_alpha rows"):
+        symmetry._capacitance(Ginv, obj.tri, E[1:], 1.0)
+
+
+@pytest.mark.parametrize("method, step_rule", [("gauss-newton", "refuse-uphill"),
+                                               ("gauss-newton", "as-printed"),
+                                               ("steepest-descent", "as-printed")])
+def test_reusing_the_data_residue_of_the_accepted_trial_changes_nothing(monkeypatch, method,
+                                                                        step_rule):
+    from learners.kbm import symmetry
+    Q, Y, _, _ = noisy_cell(4, 200, seed=15)
+    kw = dict(nu=0.5, max_iter=12, method=method, step_rule=step_rule)
+    reuse, hits = symmetry._Objective._data_residue, []
+
+    def counted(self, C):
+        hits.append(self._last_residue is not None and self._last_residue[0] is C)
+        return reuse(self, C)
+
+    monkeypatch.setattr(symmetry._Objective, "_data_residue", counted)
+    reused = KBMSymmetry(**kw).fit(Q, Y)
+    assert all(hits) and len(hits) > 1  # every linearization at a net whose loss was taken
+    monkeypatch.setattr(symmetry._Objective, "_data_residue",
+                        lambda self, C: self.B @ C - self.Y)
+    fresh = KBMSymmetry(**kw).fit(Q, Y)
+    assert np.array_equal(reused.control_points_, fresh.control_points_)
+    assert np.array_equal(reused.loss_curve_, fresh.loss_curve_)
+
+
 @pytest.mark.parametrize("d, m", [(4, 200), (5, 600)])
 def test_woodbury_solve_equals_the_dense_cholesky(d, m):
     from learners.kbm import symmetry

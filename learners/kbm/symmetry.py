@@ -207,38 +207,92 @@ def _llms(B, Y):
 def _capacitance(Ginv, tri, E, diag):
     """K = diag I + sum_k J_k Ginv J_k^T (n_res, n_res), J_k the block of the symmetry Jacobian
     for coordinate k: row i has 3 entries E[i, :, k], at the vertices of triangle i mod n_tri
-    (rows are the r_delta of every triangle, then the r_alpha). Returned Fortran-ordered with
-    only its lower triangle filled, as LAPACK's Cholesky reads it.
+    (rows are the r_delta of every triangle, then the r_alpha: n_res = 2 n_tri). Returned
+    Fortran-ordered with only its lower triangle filled, as LAPACK's Cholesky reads it.
 
     First TT[k, v] = (J_k Ginv)[:, v], the entries of vertex v in every row (Ginv is symmetric:
     three entries of row v of Ginv per row of J_k); then column j of K sums three rows of TT
-    per coordinate. Every inner loop runs over the residues, contiguous."""
+    per coordinate. Every inner loop runs over the residues, contiguous. Rows i and i + n_tri
+    belong to the same triangle, so both passes share their reads: the three entries of row v
+    of Ginv serve all 2 n_out entries of TT[:, v] of a triangle, and columns j and j + n_tri of
+    K read the same rows of TT. Each entry of K is the same sum in the same order as summed one
+    column and one coordinate at a time, bit for bit (tests/test_symmetry.py), since the fits
+    amplify its last bit; the shared reads halve the time (10 -> 5.3 ms at d = 6 with three
+    outputs on one core, the steps of a Fig. 6.6c cell, medians of interleaved runs)."""
     n_res, _, n_out = E.shape
-    n_tri, n_vert = tri.shape[0], Ginv.shape[0]
-    idx = np.empty((3, n_res), np.int64)
+    n_vert = Ginv.shape[0]
+    if n_res != 2 * tri.shape[0]:
+        raise ValueError("E must hold the r_delta rows of every triangle, then the r_alpha rows")
+    # n_tri as n_res // 2, not tri.shape[0]: with the latter the column pass below measured 2-4
+    # times slower (numba 0.68, same results)
+    n_tri = n_res // 2
+    idx = np.empty((3, n_tri), np.int64)
+    for i in range(n_tri):
+        for a in range(3):
+            idx[a, i] = tri[i, a]
     Ek = np.empty((n_out, 3, n_res))
     for i in range(n_res):
         for a in range(3):
-            idx[a, i] = tri[i % n_tri, a]
             for k in range(n_out):
                 Ek[k, a, i] = E[i, a, k]
     TT = np.empty((n_out, n_vert, n_res))
+    g = np.empty((3, n_tri))  # the entries of row v of Ginv at each triangle's vertices
     for v in range(n_vert):
-        row = Ginv[v]
+        row, g0, g1, g2 = Ginv[v], g[0], g[1], g[2]
+        for i in range(n_tri):
+            g0[i] = row[idx[0, i]]
+            g1[i] = row[idx[1, i]]
+            g2[i] = row[idx[2, i]]
         for k in range(n_out):
             e0, e1, e2, out = Ek[k, 0], Ek[k, 1], Ek[k, 2], TT[k, v]
-            for i in range(n_res):
-                out[i] = e0[i] * row[idx[0, i]] + e1[i] * row[idx[1, i]] + e2[i] * row[idx[2, i]]
+            for i in range(n_tri):
+                out[i] = e0[i] * g0[i] + e1[i] * g1[i] + e2[i] * g2[i]
+            for i in range(n_tri):
+                h = i + n_tri
+                out[h] = e0[h] * g0[i] + e1[h] * g1[i] + e2[h] * g2[i]
     Kt = np.empty((n_res, n_res))  # row j of Kt is column j of K: K = Kt.T, Fortran-ordered
-    for j in range(n_res):
-        col = Kt[j]
-        col[j:] = 0.0
-        for k in range(n_out):
-            a0, a1, a2 = TT[k, idx[0, j]], TT[k, idx[1, j]], TT[k, idx[2, j]]
-            e0, e1, e2 = Ek[k, 0, j], Ek[k, 1, j], Ek[k, 2, j]
-            for i in range(j, n_res):
-                col[i] += e0 * a0[i] + e1 * a1[i] + e2 * a2[i]
-        col[j] += diag
+    for j in range(n_tri):
+        h = j + n_tri  # the r_alpha column of triangle j: its rows from h on are summed with j's
+        cj, ch = Kt[j], Kt[h]
+        if n_out == 3:  # positions: 0 + s_0 + s_1 + s_2 in registers, the order of the loop below
+            a0, a1, a2 = TT[0, idx[0, j]], TT[0, idx[1, j]], TT[0, idx[2, j]]
+            b0, b1, b2 = TT[1, idx[0, j]], TT[1, idx[1, j]], TT[1, idx[2, j]]
+            c0, c1, c2 = TT[2, idx[0, j]], TT[2, idx[1, j]], TT[2, idx[2, j]]
+            p0, p1, p2 = Ek[0, 0, j], Ek[0, 1, j], Ek[0, 2, j]
+            q0, q1, q2 = Ek[1, 0, j], Ek[1, 1, j], Ek[1, 2, j]
+            r0, r1, r2 = Ek[2, 0, j], Ek[2, 1, j], Ek[2, 2, j]
+            P0, P1, P2 = Ek[0, 0, h], Ek[0, 1, h], Ek[0, 2, h]
+            Q0, Q1, Q2 = Ek[1, 0, h], Ek[1, 1, h], Ek[1, 2, h]
+            R0, R1, R2 = Ek[2, 0, h], Ek[2, 1, h], Ek[2, 2, h]
+            for i in range(j, h):
+                s = 0.0 + (p0 * a0[i] + p1 * a1[i] + p2 * a2[i])
+                s = s + (q0 * b0[i] + q1 * b1[i] + q2 * b2[i])
+                cj[i] = s + (r0 * c0[i] + r1 * c1[i] + r2 * c2[i])
+            for i in range(h, n_res):
+                x0, x1, x2 = a0[i], a1[i], a2[i]
+                y0, y1, y2 = b0[i], b1[i], b2[i]
+                z0, z1, z2 = c0[i], c1[i], c2[i]
+                s = 0.0 + (p0 * x0 + p1 * x1 + p2 * x2)
+                s = s + (q0 * y0 + q1 * y1 + q2 * y2)
+                cj[i] = s + (r0 * z0 + r1 * z1 + r2 * z2)
+                s = 0.0 + (P0 * x0 + P1 * x1 + P2 * x2)
+                s = s + (Q0 * y0 + Q1 * y1 + Q2 * y2)
+                ch[i] = s + (R0 * z0 + R1 * z1 + R2 * z2)
+        else:
+            cj[j:] = 0.0
+            ch[h:] = 0.0
+            for k in range(n_out):
+                a0, a1, a2 = TT[k, idx[0, j]], TT[k, idx[1, j]], TT[k, idx[2, j]]
+                e0, e1, e2 = Ek[k, 0, j], Ek[k, 1, j], Ek[k, 2, j]
+                f0, f1, f2 = Ek[k, 0, h], Ek[k, 1, h], Ek[k, 2, h]
+                for i in range(j, h):
+                    cj[i] += e0 * a0[i] + e1 * a1[i] + e2 * a2[i]
+                for i in range(h, n_res):
+                    x0, x1, x2 = a0[i], a1[i], a2[i]
+                    cj[i] += e0 * x0 + e1 * x1 + e2 * x2
+                    ch[i] += f0 * x0 + f1 * x1 + f2 * x2
+        cj[j] += diag
+        ch[h] += diag
     return Kt.T
 
 
@@ -337,16 +391,27 @@ class _Objective:
         self._woodbury_failures = 0
         self.woodbury_refused = False
         self.n_dense = 0  # Gauss-Newton steps solved by the dense Cholesky
+        # (net, B net - Y) of the last loss: the fit linearizes at the trial net it accepted,
+        # and B C is a pass over all of B (3 ms at m = 5000, d = 6, one core)
+        self._last_residue = None
 
     def loss(self, C):
+        """The loss at net C; C must not change afterwards (its data residue is kept)."""
         r_d, r_a = _triangle_terms(C, self.tri, self.alpha, grad=False)
         R = self.B @ C - self.Y
+        self._last_residue = (C, R)
         return float(self.w_sym * (r_d @ r_d + r_a @ r_a) + self.w_data * np.vdot(R, R))
+
+    def _data_residue(self, C):
+        last = self._last_residue
+        if last is not None and last[0] is C:  # the same array: the same product
+            return last[1]
+        return self.B @ C - self.Y
 
     def _linearize(self, C):
         r_d, r_a, g_d, g_a = _triangle_terms(C, self.tri, self.alpha, grad=True)
         J = _sparse_jacobian(g_d, g_a, self.tri, self.n_vertices)
-        R = self.B @ C - self.Y
+        R = self._data_residue(C)
         # half the loss gradient, coordinate-major like the columns of J
         g = self.w_data * (self.B.T @ R).T.ravel() + self.w_sym * (J.T @ np.concatenate([r_d, r_a]))
         return J, np.concatenate([r_d, r_a]), R, g, np.concatenate([g_d, g_a])
@@ -491,13 +556,14 @@ class KBMSymmetry(KBMBase):
         because B^T B is dense; the symmetry block J^T J is built sparse and added) and factors
         them; "woodbury" factors B^T B once per fit and per step only a matrix the size of the
         symmetry residues, preconditioning conjugate gradients on the same normal equations
-        (0.43-0.48 times the time of "cholesky" at d = 6 in `make bench`; it needs
-        n_samples >= 3**d and a well-conditioned B^T B, and a step it cannot solve is solved by
-        "cholesky"); "lsmr"
-        runs up to 100 LSMR iterations on the stacked Jacobian (the sparse symmetry block and B
-        as an operator) and never forms the normal equations; "auto" takes "woodbury" up to 6561
-        parameters (3**d n_out; d = 7 with three outputs) when n_samples >= 3**d, "cholesky" up
-        to 6561 with fewer samples, and "lsmr" beyond. The dense and Woodbury solves agree to
+        (at d = 6 in `make bench` 0.58 times the time of "cholesky" on a loaded machine, where
+        the code before the capacitance kernel shared its reads took 0.74; that code measured
+        0.43-0.48 unloaded. It needs n_samples >= 3**d and a well-conditioned B^T B, and a step
+        it cannot solve is solved by "cholesky"); "lsmr" runs up to 100 LSMR iterations on the
+        stacked Jacobian (the sparse symmetry block and B as an operator) and never forms the
+        normal equations; "auto" takes "woodbury" up to 6561 parameters (3**d n_out; d = 7 with
+        three outputs) when n_samples >= 3**d, "cholesky" up to 6561 with fewer samples, and
+        "lsmr" beyond. The dense and Woodbury solves agree to
         the conditioning of the normal equations (~1e-10 relative at d = 6), which the fit
         amplifies: fits with the two differ by up to ~1 mm at d = 6 with noisy data.
     keep_history : bool, default False
