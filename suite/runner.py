@@ -185,14 +185,22 @@ SMALL_PROTOCOL_S = 60.0
 def stream_order(cells, costs: dict[int, float]) -> list:
     """The order in which to hand `cells` out to the workers, so that the run does not end on
     one long cell with the other core idle: first the cells of the small protocols (expected to
-    cost less than SMALL_PROTOCOL_S in all, in their protocols' order), then every other cell,
-    the longest expected first (longest processing time first). Ties keep the given order."""
+    cost less than SMALL_PROTOCOL_S in all, in their protocols' order: their outputs are written
+    while the long cells run), then the other protocols, the one with the longest expected cell
+    first, each one's cells the longest expected first. A protocol's cells stay together, so
+    that few protocols are in flight at once (the main process holds each one's arrays until
+    its last cell is in). Ties keep the given order."""
     totals: dict[str, float] = {}
+    longest: dict[str, float] = {}
     for c in cells:
-        totals[c.protocol] = totals.get(c.protocol, 0.0) + costs.get(id(c), 0.0)
+        cost = costs.get(id(c), 0.0)
+        totals[c.protocol] = totals.get(c.protocol, 0.0) + cost
+        longest[c.protocol] = max(longest.get(c.protocol, 0.0), cost)
+    rank = {pid: i for i, pid in enumerate(dict.fromkeys(c.protocol for c in cells))}
     first = [c for c in cells if totals[c.protocol] < SMALL_PROTOCOL_S]
     rest = [c for c in cells if totals[c.protocol] >= SMALL_PROTOCOL_S]
-    return first + sorted(rest, key=lambda c: -costs.get(id(c), 0.0))
+    return first + sorted(rest, key=lambda c: (-longest[c.protocol], rank[c.protocol],
+                                               -costs.get(id(c), 0.0)))
 
 
 class _CostEta:
@@ -252,7 +260,7 @@ def _stream(cells, jobs: int, on_cell, cache, scheduler, bar, limits, on_start=N
     """Hand every cell's (rows, artifacts) to `on_cell(cell, rows, artifacts, cached)`: the
     cells found in `cache` first (they are not run), every other as it finishes, after storing
     it in the cache, so an interrupted sweep loses nothing it finished. Those run in
-    `stream_order` (small protocols first, then the longest expected cell first) on isolated
+    `stream_order` (small protocols first, then the longest expected cells first) on isolated
     workers (suite.pool; `limits(cell)` is the cell's (timeout_s, memory_gb)) or on a
     Dask cluster (`scheduler`: an address, "local", or a distributed.Client); `on_start(cell)`
     as each is handed out. A cell that is another's under a different protocol's name (the same

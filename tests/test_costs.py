@@ -48,16 +48,17 @@ def _cell(protocol, learner="kbm-llms", **params):
                 learner=learner, params=tuple(sorted(params.items())), repetition=0, seed=0)
 
 
-def test_the_stream_runs_small_protocols_first_then_the_longest_cell_first():
+def test_the_stream_runs_small_protocols_first_then_the_longest_cells_first():
     small = [_cell("small", n_train=n) for n in (1, 2)]
     big = [_cell("big", n_train=n) for n in (3, 4, 5)]
-    other = _cell("other")
-    cells = [*big[:2], small[0], other, big[2], small[1]]
+    other = [_cell("other", n_train=n) for n in (6, 7)]
+    cells = [*big[:2], small[0], other[0], big[2], small[1], other[1]]
     cost = {id(big[0]): 30.0, id(big[1]): 100.0, id(big[2]): 5.0, id(small[0]): 20.0,
-            id(small[1]): 1.0, id(other): 70.0}
+            id(small[1]): 1.0, id(other[0]): 70.0, id(other[1]): 80.0}
     order = runner.stream_order(cells, cost)
-    # small (21 s in all) is under SMALL_PROTOCOL_S: first, in its order; then by cost
-    assert order == [small[0], small[1], big[1], other, big[0], big[2]]
+    # small (21 s in all) is under SMALL_PROTOCOL_S: first, in its order; then the protocol
+    # with the longest cell (big: 100 s), its cells longest first, then other's
+    assert order == [small[0], small[1], big[1], big[0], big[2], other[1], other[0]]
     assert sorted(map(id, order)) == sorted(map(id, cells))
 
 
