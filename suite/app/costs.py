@@ -185,11 +185,12 @@ def statement(out_dir) -> str:
 
 def cost_table(out_dir) -> list[str]:
     """Markdown rows: per protocol its cells, CPU of the cells and of their fits, its window of
-    wall time in the shared stream, the writing of its outputs and its largest worker's peak
-    memory, the costliest first, with the totals."""
+    wall time in the shared stream, the writing of its outputs and the peak memory its workers
+    had reached by its cells (a worker serves every protocol of the run: its peak is over its
+    life so far), the costliest first, with the totals."""
     rows = sorted(protocol_costs(out_dir), key=lambda r: -float(r["cells_cpu"] or 0.0))
     out = ["| protocol | cells | cached | CPU of cells (s) | CPU of fits (s) | window (s) | "
-           "writing (s) | worker peak (MB) |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+           "writing (s) | workers' peak so far (MB) |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         out.append(f"| {r['protocol']} | {r['cells']} | {r['cached']} | {_num(r['cells_cpu'])} | "
                    f"{_num(r['fit_cpu'])} | {_num(r['window'])} | {_num(r['writing'])} | "
@@ -206,8 +207,10 @@ def cost_section(out_dir) -> list[str]:
     return ["## What the reproduction cost", "", statement(out_dir), "",
             "Per protocol, from its manifest (`timings_s`): CPU seconds measured in the worker "
             "that ran each cell (one BLAS thread), its fits' share, the protocol's window in the "
-            "stream of all protocols' cells (overlapping the others'), and the writing of its "
-            "outputs.", "", *cost_table(out_dir), ""]
+            "stream of all protocols' cells (overlapping the others'), the writing of its "
+            "outputs, and the largest resident memory its workers had reached by the end of its "
+            "cells (the workers live through the whole run, so this is a peak over their life "
+            "so far, not the protocol's own).", "", *cost_table(out_dir), ""]
 
 
 def sync_readme(readme: Path, out_dir) -> bool:
