@@ -12,7 +12,7 @@ from suite.app import cli
 
 SMOKE = ["run", "fig-6.3a", "--scale", "smoke", "--quiet"]
 KNN = "sklearn.neighbors:KNeighborsRegressor"   # the one-line `module:Class` form
-TIMES = ["fit_s", "predict_s"]
+TIMES = ["fit_s", "fit_cpu_s", "predict_s"]
 
 
 def _run(args, cache, monkeypatch) -> int:

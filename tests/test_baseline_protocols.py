@@ -138,7 +138,7 @@ def test_cmp_is_deterministic_across_runs(runs, tmp_path):
     out, _ = runs
     assert cli.main(["run", "cmp-fk-6dof", "--scale", "smoke", "--out", str(tmp_path), "--quiet",
                      "--jobs", "1"]) == 0
-    drop = ["fit_s", "predict_s", "est_fit_s"]
+    drop = ["fit_s", "fit_cpu_s", "predict_s", "est_fit_s"]
     a = pd.read_csv(out / "cmp-fk-6dof" / "results.csv").drop(columns=drop, errors="ignore")
     b = pd.read_csv(tmp_path / "cmp-fk-6dof" / "results.csv").drop(columns=drop, errors="ignore")
     pd.testing.assert_frame_equal(a, b, check_exact=True)

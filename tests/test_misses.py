@@ -95,7 +95,7 @@ def test_a_split_without_one_answered_query_is_measured_where_misses_are_allowed
         allows_misses, pred, verdict):
     evaluated, _ = schedules.evaluate(lambda X: pred, _data(allows_misses), record=False)
     assert evaluated["a"][2] == verdict
-    row = schedules._rows(_data(allows_misses), evaluated, 4, 0.0, {})[0]
+    row = schedules._rows(_data(allows_misses), evaluated, 4, 0.0, 0.0, {})[0]
     assert row.get("status", "ok") == ("invalid" if verdict == "invalid" else "ok")
     assert row.get("error", "").startswith(NOTHING_ANSWERED) == (verdict == "missed")
 
@@ -204,5 +204,5 @@ def test_lwpr_missing_a_whole_trial_is_a_miss_rate_in_row_table_figure_and_claim
     assert cli.main(argv) == 0
     again, manifest = read_run(out)
     assert manifest["cached_cells"] == len(proto.cells("smoke"))
-    drop = ["fit_s", "predict_s"]
+    drop = ["fit_s", "fit_cpu_s", "predict_s"]
     pd.testing.assert_frame_equal(again.drop(columns=drop), table.drop(columns=drop))

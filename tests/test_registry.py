@@ -308,7 +308,16 @@ def not_installed_reason(spec: str) -> list[str] | None:
 def test_run_all_exits_0(run_all):
     out, code, seconds = run_all
     assert code == 0
-    assert {p.name for p in out.iterdir() if not p.name.startswith(".")} == set(PROTOCOLS)
+    # a folder per protocol, and run.json: the record of the whole run (suite.app.costs)
+    assert {p.name for p in out.iterdir() if not p.name.startswith(".")} == \
+        {*PROTOCOLS, "run.json"}
+    record = json.loads((out / "run.json").read_text())
+    manifests = [json.loads((out / pid / "manifest.json").read_text()) for pid in PROTOCOLS]
+    assert record["protocols"] == len(PROTOCOLS)
+    assert record["cells"] == sum(m["cells"] for m in manifests)
+    assert record["cells_cpu_s"] == pytest.approx(
+        sum(m["timings_s"]["cells_cpu"] for m in manifests), abs=0.01)
+    assert record["cells_cpu_s"] > 0 and record["wall_s"] >= record["stream_s"] > 0
 
 
 @RUN_ALL

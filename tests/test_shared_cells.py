@@ -62,7 +62,7 @@ def test_run_all_computes_a_shared_experiment_once(tmp_path, monkeypatch):
     assert len(started) == len(plans[0].cells) and {c.protocol for c in started} == {"fig-6.11"}
     alone = runner.run(protocols.get("fig-6.12"), "smoke", tmp_path / "alone", jobs=2,
                        progress=False)
-    drop = ["fit_s", "predict_s"]
+    drop = ["fit_s", "fit_cpu_s", "predict_s"]
     together = pd.read_csv(tmp_path / "all" / "fig-6.12" / "results.csv").drop(columns=drop)
     assert together.equals(pd.read_csv(alone.out_dir / "results.csv").drop(columns=drop))
     assert set(together.protocol) == {"fig-6.12"}
