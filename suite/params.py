@@ -53,28 +53,54 @@ def finite(v):
         return "a finite number"
 
 
-def robot(v):
+def robot(v, ee=None, meshes="load", use=None):
+    """A robot `robots.load` reads (with the end point `ee` and asset files `meshes` given with
+    it); with use="dynamics", one whose inverse dynamics has the model's inertias."""
     import robots
 
-    names = ", ".join(robots.available())
     if not isinstance(v, str) or not v:
-        return f"a robot: one of {names}, or the path of an MJCF file"
+        return (f"a robot: one of {', '.join(robots.available())}, or the path of an MJCF (.xml) "
+                "or URDF (.urdf) file")
+    problem = robot_problem(v, ee, meshes, use)
+    if problem:
+        return f"a robot of `bodyschema robots` or an MJCF (.xml) or URDF (.urdf) file ({problem})"
+
+
+def robot_problem(v: str, ee=None, meshes="load", use=None) -> str | None:
+    """Why `robots.load(v, ee=ee, meshes=meshes)` cannot serve (None when it can)."""
+    import robots
+
     try:
-        robots.load(v)
+        body = robots.load(v, ee=ee, meshes=meshes)
     except robots.RobotError as exc:
-        return f"a robot of `bodyschema robots` or an MJCF file with a site 'ee' ({exc})"
+        return str(exc)
+    if use == "dynamics" and body.dynamics_problem:
+        return f"this protocol learns inverse dynamics: {body.dynamics_problem}"
+    return None
 
 
-def robot_or_none(v):
+def robot_or_none(v, **options):
     """A start body, or "" for none (an online learner that starts from nothing)."""
     if v == "":
         return None
-    problem = robot(v)
+    problem = robot(v, **options)
     return problem and f'{problem}, or "" for none'
 
 
+def end_point(v):
+    if not isinstance(v, str) or not v:
+        return "the name of a site or body of the robot's model"
+
+
+def meshes(v):
+    from robots import MESHES
+
+    if v not in MESHES:
+        return " or ".join(map(repr, MESHES)) + " (skip: its mesh geoms and asset files left out)"
+
+
 KINDS = {
-    "robot": robot, "start_robot": robot_or_none,
+    "robot": robot, "start_robot": robot_or_none, "ee": end_point, "meshes": meshes,
     **dict.fromkeys(("n_train", "n_test", "n_total", "n_grid", "n_path", "nodes_per_dim",
                      "batch_size", "n_checkpoints", "probe_n", "samples_per_period",
                      "max_gaussians", "samples_per_gaussian", "max_eval", "substeps",
@@ -141,7 +167,12 @@ def check(protocol, overrides: dict | None) -> None:
     """Refuse (UsageError naming the parameter, the value and what it must be) an override of
     the wrong type or out of range."""
     problems = []
-    for name, value in (overrides or {}).items():
+    overrides = overrides or {}
+    options = {k: overrides[k] for k in ("ee", "meshes") if k in overrides}  # data.ROBOT_OPTIONS
+    use = _robot_use(protocol) if options or "robot" in overrides or "start_robot" in overrides \
+        else None
+    robots_of = [overrides["robot"]] if "robot" in overrides else declared_values(protocol, "robot")
+    for name, value in overrides.items():
         if value is None and None in declared_values(protocol, name):
             continue
         if name == "splits":
@@ -149,11 +180,52 @@ def check(protocol, overrides: dict | None) -> None:
         else:
             rule = KINDS.get(name) or _data_rules(protocol).get(name) or \
                 _like(declared_values(protocol, name))
-        why = rule(value) if rule else None
+        if name in ("robot", "start_robot") and rule in (robot, robot_or_none) \
+                and not _bad_options(options):
+            why = rule(value, **_options_for(options, name, value, robots_of), use=use)
+        else:
+            why = rule(value) if rule else None
         if why:
             problems.append(f"{name}={_show(value)} must be {why}")
+    if options and not _bad_options(options):
+        # the protocol's own robots, read as the options say (a robot given is checked above)
+        for name in ("robot", "start_robot"):
+            if name in overrides:
+                continue
+            for value in dict.fromkeys(v for v in declared_values(protocol, name)
+                                       if isinstance(v, str) and v):
+                why = robot_problem(value, **_options_for(options, name, value, robots_of),
+                                    use=use)
+                if why:
+                    given = " ".join(f"{k}={_show(v)}" for k, v in options.items())
+                    problems.append(f"{given} does not fit the protocol's {name}="
+                                    f"{_show(value)}: {why}")
     if problems:
         raise UsageError(f"--set: protocol {protocol.id!r}: " + "; ".join(problems))
+
+
+def _bad_options(options: dict) -> bool:
+    return any(KINDS[k](v) for k, v in options.items())
+
+
+def _options_for(options: dict, name: str, value, robots_of: list) -> dict:
+    """The options robot parameter `name` (= `value`) is read with: `ee` names a point of the
+    cell's robot (one of `robots_of`), and of start_robot only where that is the same model
+    (`suite.data.robot_options`)."""
+    if name == "robot" or value in robots_of:
+        return dict(options)
+    return {k: v for k, v in options.items() if k != "ee"}
+
+
+def _robot_use(protocol) -> str | None:
+    """What the protocol's data function needs of its robot (`suite.data.reads_robot`)."""
+    from .data import robot_use_of
+    from .loading import load_callable
+
+    try:
+        return robot_use_of(load_callable(protocol.data))
+    except (ImportError, AttributeError, ValueError):   # a broken data path is reported elsewhere
+        return None
 
 
 def _data_rules(protocol) -> dict:

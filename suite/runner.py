@@ -610,8 +610,8 @@ ROBOT_PARAM = "robot"   # a cell parameter naming a robot: a catalogue name or a
 
 def _with_file_digests(cells: list[Cell], params: tuple[str, ...]) -> list[Cell]:
     """`cells`, each with the SHA-256 of the contents of the files its parameters `params` name
-    and of an MJCF file its ROBOT_PARAM names (`Cell.files`, which the cache key includes), every
-    file read once; a missing, unreadable or empty one raises UsageError."""
+    and of an MJCF or URDF file its ROBOT_PARAM names (`Cell.files`, which the cache key
+    includes), every file read once; a missing, unreadable or empty one raises UsageError."""
     digests: dict[str, str] = {}
     out = []
     for cell in cells:
@@ -619,7 +619,7 @@ def _with_file_digests(cells: list[Cell], params: tuple[str, ...]) -> list[Cell]
         for name in (*params, ROBOT_PARAM):
             path = p.get(name)
             if path is None or path == "" or (name == ROBOT_PARAM and name not in params and not (
-                    isinstance(path, str) and path.lower().endswith(".xml"))):
+                    isinstance(path, str) and path.lower().endswith((".xml", ".urdf")))):
                 continue    # a robot by its name: the catalogue's file is part of the code
             if str(path) not in digests:
                 digests[str(path)] = io.file_digest(path, name)
@@ -935,7 +935,10 @@ def _write_outputs(plan: Plan, done, artifacts, table, failed, skipped, cached, 
         "command": plan.command or " ".join(sys.argv), "scale": scale, "seed": plan.seed,
         "jobs": plan.jobs, "learners": [*(learners or protocol.learners), *plan.add_learners],
         "added_learners": list(plan.add_learners),
-        "overrides": plan.overrides or {}, "rows": len(table), "columns": list(table.columns),
+        "overrides": plan.overrides or {},
+        # the robots of the run: end point and how it was chosen, chain, joints held, ranges
+        "robots": data.robot_notes(cells),
+        "rows": len(table), "columns": list(table.columns),
         "cells": len(cells), "cached_cells": cached,
         "failed_cells": failed, "skipped_cells": skipped, "output_errors": errors,
         "versions": lib_versions, "git_commit": git_commit(),

@@ -211,8 +211,8 @@ def test_a_recording_parameter_through_the_api_is_refused_where_no_file_is_read(
 
 @pytest.mark.parametrize("settings,match", [
     (["foo=1"], "--set foo: protocol 'fig-6.3a' has no parameter 'foo' at scale 'smoke'; it has: "
-                "coordinate, delta_deg, joint_offsets_deg, n_grid, n_test, n_train, noise_deg, "
-                "probe_n, robot, splits, time_budget_s, tool_mm"),
+                "coordinate, delta_deg, ee, joint_offsets_deg, meshes, n_grid, n_test, n_train, "
+                "noise_deg, probe_n, robot, splits, time_budget_s, tool_mm"),
     (["n_tset=5", "bar=2"], "--set n_tset, bar: protocol 'fig-6.3a' has no parameters 'n_tset', "
                             "'bar' at scale 'smoke' (n_tset: did you mean 'n_test'?)"),
     (["n_learn=500"], "has no parameter 'n_learn'"),       # chapter 7's, not this protocol's

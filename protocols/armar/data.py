@@ -18,7 +18,8 @@ import numpy as np
 import learners
 import robots
 from robots import armar3
-from suite.data import DATA_PATH, Data, TestSet, checks, measures, reads, reads_files
+from suite.data import (DATA_PATH, Data, TestSet, checks, measures, reads, reads_files,
+                        reads_robot)
 from suite.ik import resolved_rate_ik
 from suite.metrics import euclidean_errors
 from suite.protocol import UsageError
@@ -98,6 +99,7 @@ def _prepare(p, rec, seed):
 
 @measures("measured-noise", "measured-noise-max", "measured-noise-per-coordinate",
           "inbuilt-fk", "joint-range", "cell-robot")
+@reads_robot()
 @reads("n_learn", "max_eval", "lwpr_init", "lwpr_init_every", "describe", "overview_samples",
        "excerpt", "allow_extra_columns", "robot", "surrogate", *SURROGATE, *physics.SETTABLE)
 @checks({k: physics.rule(k) for k in physics.SETTABLE})
@@ -356,6 +358,7 @@ def joint_recording(path, allow_extra: bool = False, digest: str | None = None,
     return rec, Q_ik
 
 
+@reads_robot()
 @reads("trial", "start_s", "length_s", "every", "ik_iter", "allow_extra_columns", "robot",
        SURROGATE_PARAM, *SURROGATE, *physics.SETTABLE)
 @checks({k: physics.rule(k) for k in physics.SETTABLE})

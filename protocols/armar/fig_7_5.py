@@ -4,6 +4,7 @@ angles as columns qik1 ... qikN (`--data PATH`, `data.joint_recording`)."""
 import dataclasses
 
 from suite import claims
+from suite.data import robot_options
 from suite.protocol import Claim, Protocol, Scale
 
 from .data import joint_recording, recording_trial
@@ -31,10 +32,11 @@ class JointProtocol(TableProtocol):
               add_learners=()):
         out = Protocol.cells(self, scale, seed, learners, overrides, add_learners)
         given = "trial" in (overrides or {})
-        for path, allow, robot in sorted({(c.p["data_path"], allow_extra_columns(c.p),
-                                           c.p.get(ROBOT)) for c in out if c.p.get("data_path")},
-                                         key=str):
-            rec, _ = joint_recording(path, allow, robot=nominal_robot(robot))
+        for path, allow, robot, options in sorted(
+                {(c.p["data_path"], allow_extra_columns(c.p), c.p.get(ROBOT),
+                  tuple(robot_options(c.p).items())) for c in out if c.p.get("data_path")},
+                key=str):
+            rec, _ = joint_recording(path, allow, robot=nominal_robot(robot, **dict(options)))
             out = [dataclasses.replace(c, params=tuple(sorted(
                        {**c.p, "trial": recording_trial(rec, c.p["trial"], given)}.items())))
                    if c.p.get("data_path") == path else c for c in out]

@@ -51,6 +51,7 @@ import numpy as np
 
 import robots
 from robots import armar3
+from suite.data import robot_options
 from suite.io import atomic_path, read_input
 from suite.protocol import UsageError
 
@@ -308,32 +309,37 @@ def checking_robot():
 ROBOT = "robot"  # the cell parameter naming the nominal ("inbuilt") model: --set robot=NAME|PATH
 
 
-def nominal_robot(name_or_path: str | None = None):
+def nominal_robot(name_or_path: str | None = None, ee: str | None = None,
+                  meshes: str = "load"):
     """The nominal ("inbuilt") model a cell's parameter `robot` names: the ARMAR-IIIb left arm
-    (`checking_robot()`, the default), another named robot (`robots.load`, its site "ee") or an
-    MJCF file whose chain to its site "ee" is all hinges. It gives a recording's joint count and
-    ranges, its FK when the file has no fk columns, and the robot drawn. Unknown: UsageError."""
-    if name_or_path in (None, "", armar3.NAME):
+    (`checking_robot()`, the default), another named robot (`robots.load`) or a model file
+    (MJCF, URDF) whose chain to its end point `ee` (a site or body; `robots.load`'s default) is
+    all hinges, its asset files read or left out (`meshes`). It gives a recording's joint count
+    and ranges, its FK when the file has no fk columns, and the robot drawn. Unknown:
+    UsageError."""
+    if name_or_path in (None, "", armar3.NAME) and ee is None:
         return checking_robot()
-    key, digest = str(name_or_path), ""
-    if key.lower().endswith(".xml") and Path(key).is_file():
+    key, digest = str(name_or_path or armar3.NAME), ""
+    if key.lower().endswith(tuple(robots.files.FORMATS)) and Path(key).is_file():
         digest = hashlib.sha256(read_input(Path(key), "robot", UsageError)).hexdigest()
-    return _nominal(key, digest)
+    return _nominal(key, digest, ee, meshes)
 
 
 @functools.lru_cache(maxsize=8)
-def _nominal(name_or_path: str, digest: str):
-    """The robot `name_or_path` names, an MJCF file by the SHA-256 of its contents (a file
+def _nominal(name_or_path: str, digest: str, ee: str | None = None, meshes: str = "load"):
+    """The robot `name_or_path` names, a model file by the SHA-256 of its contents (a file
     changed in place is loaded anew)."""
     try:
-        return robots.load(name_or_path)
+        return robots.load(name_or_path, ee=ee, meshes=meshes)
     except robots.RobotError as exc:
-        raise UsageError(f"--set {ROBOT}={name_or_path}: {exc}") from None
+        raise UsageError(f"--set {ROBOT}={name_or_path}"
+                         + "".join(f" --set {k}={v}" for k, v in (("ee", ee), ("meshes", meshes))
+                                   if v not in (None, "load")) + f": {exc}") from None
 
 
 def robot_of(p: dict):
-    """`nominal_robot` of a cell's parameters."""
-    return nominal_robot(p.get(ROBOT))
+    """`nominal_robot` of a cell's parameters (robot, ee, meshes)."""
+    return nominal_robot(p.get(ROBOT), **robot_options(p))
 
 
 def _fk_of(robot):

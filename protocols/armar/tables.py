@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from suite.data import robot_options
 from suite.protocol import ClaimResult, Protocol, Scale
 
 import robots
@@ -57,11 +58,12 @@ class TableProtocol(Protocol):
             out = [dataclasses.replace(c, index=i) for i, c in enumerate(
                 c for c in out if c.learner not in add_learners or "train_trial" in c.p)]
         reads = {(c.p["data_path"], n_learn_of(c.p), allow_extra_columns(c.p),
-                  c.p.get(ROBOT)) for c in out if c.p.get("data_path")}
+                  c.p.get(ROBOT), tuple(robot_options(c.p).items()))
+                 for c in out if c.p.get("data_path")}
         named = ROBOT in (overrides or {})
-        for path, n_learn, allow, robot in sorted(reads, key=str):
+        for path, n_learn, allow, robot, options in sorted(reads, key=str):
             try:
-                rec = check_recording(path, n_learn, robot=nominal_robot(robot),
+                rec = check_recording(path, n_learn, robot=nominal_robot(robot, **dict(options)),
                                       allow_extra=allow)
             except RecordingError as exc:
                 if named:
@@ -153,8 +155,8 @@ class OwnRecording:
     @property
     def arm(self) -> str:
         files = ", ".join(Path(s).name for s in self.sources)
-        return f"{Path(self.robot).stem if self.robot.endswith('.xml') else self.robot} " \
-               f"(recording {files})"
+        arm = Path(self.robot).stem if self.robot.endswith((".xml", ".urdf")) else self.robot
+        return f"{arm} (recording {files})"
 
 
 def recorded(table) -> OwnRecording | None:

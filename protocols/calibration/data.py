@@ -21,7 +21,7 @@ import numpy as np
 
 import robots
 from learners.calib import KinematicParameters
-from suite.data import Data, TestSet, measures, reads
+from suite.data import Data, TestSet, measures, reads, reads_robot, robot_options
 from suite.data.kinematics import errors_mm
 from suite.sampling import SAMPLERS, sample_intra
 
@@ -32,11 +32,11 @@ OFFSET_DEG, LINK_MM, LINK_DEG = 2.0, 3.0, 0.3
 
 
 @functools.lru_cache(maxsize=8)
-def real_arm(robot: str):
+def real_arm(robot: str, ee: str | None = None, meshes: str = "load"):
     """(the real arm as a Robot, its encoder offsets (n_dof,) rad, its reach in m): the
-    nominal model with a 100 mm tool and link pose errors, and the offsets its encoders read
-    off by."""
-    nominal = robots.load(robot)
+    nominal model (its end point `ee`, asset files `meshes`: `robots.load`) with a 100 mm tool
+    and link pose errors, and the offsets its encoders read off by."""
+    nominal = robots.load(robot, ee=ee, meshes=meshes)
     tooled = robots.with_tool(nominal, TOOL_M)
     kin = KinematicParameters(tooled, "dh")
     rng = np.random.default_rng(sum(map(ord, robot)))
@@ -52,8 +52,9 @@ def real_arm(robot: str):
     return real, p[:n].copy(), reach
 
 
-def true_positions(robot: str, change: str, sag_mm: float, Q: np.ndarray) -> np.ndarray:
-    real, offsets, reach = real_arm(robot)
+def true_positions(robot: str, change: str, sag_mm: float, Q: np.ndarray,
+                   options: dict | None = None) -> np.ndarray:
+    real, offsets, reach = real_arm(robot, **(options or {}))
     Y = real.fk(Q + offsets)
     if change == "elastic":
         r = np.linalg.norm(Y[:, :2], axis=1)
@@ -62,6 +63,7 @@ def true_positions(robot: str, change: str, sag_mm: float, Q: np.ndarray) -> np.
 
 
 @measures("cell-robot")
+@reads_robot()
 @reads("sag_mm")
 def miscalibrated(cell) -> Data:
     """n_train samples of Θ_intra(δ) of the real arm, positions with noise_mm per coordinate."""
@@ -71,18 +73,19 @@ def miscalibrated(cell) -> Data:
         raise ValueError(f"change must be one of {', '.join(CHANGES)}, got {change!r}")
     sag = float(p.get("sag_mm", 10.0))
     robot, n = p["robot"], int(p["n_train"])
-    n_dof = robots.load(robot).n_dof
+    options = robot_options(p)
+    n_dof = real_arm(robot, **options)[0].n_dof
     delta = math.radians(p["delta_deg"])
     rng = cell.rng("train", robot, change, p["delta_deg"], p["noise_mm"], n)
     Q = sample_intra(rng, n, n_dof, delta)
-    truth = true_positions(robot, change, sag, Q)
+    truth = true_positions(robot, change, sag, Q, options)
     noise = rng.normal(0.0, float(p["noise_mm"]) / 1000.0, truth.shape)
     Y = truth + noise
     tests = {}
     for split in p["splits"]:
         trng = cell.rng("test", robot, p["delta_deg"], split, p["n_test"])
         Qt = SAMPLERS[split](trng, int(p["n_test"]), n_dof, delta)
-        tests[split] = TestSet(Qt, true_positions(robot, change, sag, Qt))
+        tests[split] = TestSet(Qt, true_positions(robot, change, sag, Qt, options))
     span = tests["intra"].truth if "intra" in tests else truth
     return Data(Q, Y, tests, QUANTITY, UNIT, errors_mm,
                 noise=float(np.linalg.norm(noise, axis=1).mean() * 1000.0),

@@ -39,7 +39,7 @@ from learners.decomposition import Decomposition, independent_exploration, part_
 from learners.kbm.pose import pose_targets
 from robots.dh import THESIS_CHAINS, build_dh_spec, thesis_chain
 
-from suite.data import Data, TestSet, reads
+from suite.data import Data, TestSet, reads, reads_robot, robot_options
 from suite.data.kinematics import errors_mm
 from suite.sampling import sample_intra
 
@@ -50,23 +50,26 @@ NETWORKS = ("single", "decomposition")
 # -- the body -----------------------------------------------------------------------------------
 
 @functools.lru_cache(maxsize=16)
-def _chain(name: str, link_mm: float | None) -> robots.Robot:
+def _chain(name: str, link_mm: float | None, ee: str | None = None,
+           meshes: str = "load") -> robots.Robot:
     if link_mm is None:
-        return robots.load(name)
+        return robots.load(name, ee=ee, meshes=meshes)
     if name not in THESIS_CHAINS:
         raise robots.RobotError(f"link_mm={link_mm:g} rebuilds a thesis chain (Eq. 6.1) with other "
                                 f"link lengths; robot must be one of {', '.join(THESIS_CHAINS)}, "
                                 f"got {name!r}")
     links = thesis_chain(THESIS_CHAINS[name], a=float(link_mm) / 1000.0)
-    return robots.Robot(build_dh_spec(links, f"{name}_a{link_mm:g}mm"))
+    return robots.Robot(build_dh_spec(links, f"{name}_a{link_mm:g}mm"), ee=ee)
 
 
 @functools.lru_cache(maxsize=16)
 def body(name: str, link_mm: float | None = None, tool_mm: float = 0.0,
-         joint_offsets_deg: tuple = ()) -> robots.Robot:
+         joint_offsets_deg: tuple = (), ee: str | None = None,
+         meshes: str = "load") -> robots.Robot:
     """The robot a cell describes: a named robot (or the thesis chain with links of link_mm),
-    with a tool of tool_mm (Eq. 6.6) and encoder offsets."""
-    out = _chain(name, link_mm)
+    with a tool of tool_mm (Eq. 6.6) and encoder offsets; its end point `ee` and asset files
+    `meshes` (`robots.load`)."""
+    out = _chain(name, link_mm, ee, meshes)
     if tool_mm:
         out = robots.with_tool(out, tool_mm / 1000.0)
     if joint_offsets_deg:
@@ -81,10 +84,10 @@ def body_of(p: dict, true: bool = True) -> robots.Robot:
     link = p.get("link_mm")
     link = None if link is None else float(link)
     if not true:
-        return body(p["start_robot"], link)
+        return body(p["start_robot"], link, **robot_options(p, p["start_robot"]))
     offsets = p.get("joint_offsets_deg") or ()
     offsets = tuple(offsets) if isinstance(offsets, (tuple, list)) else (float(offsets),)
-    return body(p["robot"], link, float(p.get("tool_mm") or 0.0), offsets)
+    return body(p["robot"], link, float(p.get("tool_mm") or 0.0), offsets, **robot_options(p))
 
 
 # -- layout and tests ---------------------------------------------------------------------------
@@ -242,6 +245,7 @@ def _lattice(k: int, delta: float, n_dof: int) -> np.ndarray:
 LAYOUT = ("link_mm", "joint_offsets_deg", "tool_mm", "network", "split", "parts")
 
 
+@reads_robot()
 @reads(*LAYOUT)
 def lattice(cell) -> Data:
     """Fig. 6.11-6.13, Table 6.1: the robot moved over a regular lattice of k nodes per joint
@@ -269,6 +273,7 @@ def lattice(cell) -> Data:
                 model_artifacts=partial_chains(tests))
 
 
+@reads_robot()
 @reads(*LAYOUT, "max_gaussians")
 def random_poses(cell) -> Data:
     """Fig. 6.14: as `lattice`, but the same numbers of samples drawn uniformly from Θ_intra(δ)
@@ -303,6 +308,7 @@ def random_poses(cell) -> Data:
                 columns=cols, prepare=prepare, model_artifacts=partial_chains(tests))
 
 
+@reads_robot()
 @reads(*LAYOUT, "eq515")
 def pose_stream(cell) -> Data:
     """Fig. 6.15-6.17: a stream of n_total noise-free samples of Θ_intra(δ) from the deformed

@@ -22,13 +22,12 @@ import numpy as np
 
 import robots
 from learners.kbm import KBMLeastSquares, basis
-from learners.kbm.delta import exact_control_net
 from learners.kbm.geometry import (derivative_frames, isosceles_residues, kbm_eval, quartic_eval,
                                    quartic_polygon, sub_eval, subdivide)
 from learners.kbm.init import linear_control_net
 from learners.kbm.pose import orthonormalize, pose_targets
 from learners.kbm.symmetry import triangles
-from suite.data import Data, TestSet, parameters_of, reads, robot
+from suite.data import Data, TestSet, parameters_of, reads, reads_robot, robot, robot_options
 from suite.data.dynamics import state_box
 from suite.data.kinematics import UNIT, errors_mm
 from suite.sampling import grid, sample_extra, sample_intra
@@ -94,11 +93,12 @@ def body_of(p: dict) -> robots.Robot:
     (`chain_dof`, `chain_seed`)."""
     if "chain_dof" in p:
         return random_chain(int(p["chain_dof"]), int(p.get("chain_seed", 0)))
-    return robot(p["robot"], float(p.get("tool_mm", 0.0)))
+    return robot(p["robot"], float(p.get("tool_mm", 0.0)), **robot_options(p))
 
 
 # -- Fig. 3.1: PSOM (Lagrange) fit of a torus segment ----------------------------------------
 
+@reads_robot()
 def psom_torus(cell) -> Data:
     """The PSOM's lattice of `nodes`² configurations over ±span_deg of dh2 (the torus of two
     orthogonal axes) as training data (grid fit: the weights are the observations); tests at the
@@ -106,7 +106,7 @@ def psom_torus(cell) -> Data:
     the previous ring's bound < max |θ_j| <= deg), and a grid over the whole configuration space
     for the figure."""
     p = cell.p
-    body = robot(p["robot"])
+    body = robot(p["robot"], **robot_options(p))
     span = math.radians(p["span_deg"])
     k = int(p["nodes"])
     Q = grid(k, 2, span)
@@ -138,6 +138,7 @@ def planarity_mm(X) -> float:
     return float(np.abs(Xc @ normal).max() * 1000.0)
 
 
+@reads_robot()
 @reads("n_train")   # `_exact_batch`'s, with a default
 def quartic_path(cell) -> Data:
     """An exact KBM of dh2 and two linear joint paths through 0: the diagonal θ = s (1, 1)
@@ -146,7 +147,7 @@ def quartic_path(cell) -> Data:
     path; planarity_path_mm / planarity_axis_mm, the paths' distance from a plane (a rational
     quadratic, i.e. a conic, is planar)."""
     p = cell.p
-    body = robot(p["robot"])
+    body = robot(p["robot"], **robot_options(p))
     s = np.linspace(-1.0, 1.0, int(p["n_path"])) * math.radians(p["path_deg"])
     Qd, Qa = np.c_[s, s], np.c_[s, np.zeros_like(s)]
     tests = {"path": TestSet(Qd, body.fk(Qd)), "axis": TestSet(Qa, body.fk(Qa))}
@@ -233,6 +234,7 @@ def hull_volume(vertices) -> float:
     return float(ConvexHull(vertices).volume)
 
 
+@reads_robot()
 @reads("n_train")
 def subdivision(cell) -> Data:
     """An exact KBM of dh2 over Θ(α), its net split into pieces² sub-nets over equal sub-boxes of
@@ -242,7 +244,7 @@ def subdivision(cell) -> Data:
     axis-aligned bounding box; <= 0 inside), hull_volume_ratio (sum of the sub-hulls' volumes
     over the original hull's: the hull shrinks when subdividing)."""
     p = cell.p
-    body = robot(p["robot"])
+    body = robot(p["robot"], **robot_options(p))
     data = _exact_batch(cell, body, ALPHA)
     k, n = int(p["pieces"]), int(p["n_grid"])
     edges = np.linspace(-ALPHA, ALPHA, k + 1)
@@ -322,6 +324,7 @@ def _pose_errors_mm(pred, truth):
     return errors_mm(pred[:, [3, 7, 11]], truth[:, [3, 7, 11]])
 
 
+@reads_robot()
 def frames(cell) -> Data:
     """An exact KBM of the 12 entries of the hand's homogeneous matrix of dh2 (Θ(δ), 2 * 3**d
     samples); test: an n_grid² grid over Θ(δ), error = position error of the translation
@@ -332,7 +335,7 @@ def frames(cell) -> Data:
     (v1, v2 with θ* = theta_star_deg), the largest deviation of C(θ) = T(θ)⁻¹ k(θ) from its mean
     (the thesis: a constant C exists)."""
     p = cell.p
-    body = robot(p["robot"])
+    body = robot(p["robot"], **robot_options(p))
     delta = math.radians(p["delta_deg"])
     n = 2 * 3**body.n_dof
     Q = sample_intra(cell.rng("train", body.name, n, delta), n, body.n_dof, delta)
@@ -386,6 +389,7 @@ def coriolis_component(predict, Q, i: int, j: int, out: int) -> np.ndarray:
     return t[0] - t[1] - t[2] + t[3]
 
 
+@reads_robot("dynamics")
 @reads(*parameters_of(state_box))
 def coriolis(cell) -> Data:
     """The dynamic KBM (`dbm-llms`) of the 4-DoF PUMA-560 from noise-free samples of the state
@@ -398,7 +402,7 @@ def coriolis(cell) -> Data:
     frequencies of Eq. 3.35 are outside its span)."""
     data = state_box(cell)
     p = cell.p
-    body = robot(p["robot"])
+    body = robot(p["robot"], **robot_options(p))
     lim = math.radians(p["surface_deg"])
     Q23 = _grid2(int(p["n_grid"]), -lim, lim)
     Q = np.zeros((len(Q23), body.n_dof))
@@ -429,13 +433,14 @@ def _trace(Qg, marks):
     return np.tile(Qg, (len(marks), 1)), np.repeat(marks, len(Qg))
 
 
+@reads_robot()
 def torus_stream(cell) -> Data:
     """A stream of n_total noise-free samples of dh2 uniform over the whole configuration space
     [-π, π]² (Fig. 4.2: 'uniformly distributed over the whole parameter space'), learned from a
     zero net; tested on an n_grid² grid over it. The start (0 samples) is the zero net's
     prediction, the origin. The trace predicts the grid after each of `frames_at` samples."""
     p = cell.p
-    body = robot(p["robot"])
+    body = robot(p["robot"], **robot_options(p))
     n = int(p["n_total"])
     Q = sample_intra(cell.rng("stream", body.name, n), n, 2, math.pi)
     Qg = _grid2(int(p["n_grid"]), -math.pi, math.pi)
@@ -450,6 +455,16 @@ def torus_stream(cell) -> Data:
 
 # -- Fig. 4.4: one-sample adaptation after the last link doubles -----------------------------
 
+def _exact_net(body: robots.Robot) -> np.ndarray:
+    """The exact alpha-form KBM of `body`, as `learners.kbm.delta.exact_control_net` makes it of a
+    robot's name (LLMS on noise-free FK of 2 * 3**d samples over Theta(90 deg)), of the cell's
+    robot as read (its end point)."""
+    rng = np.random.default_rng(0)
+    Q = rng.uniform(-math.pi / 2, math.pi / 2, (2 * 3**body.n_dof, body.n_dof))
+    return KBMLeastSquares(alpha=ALPHA, form="alpha").fit(Q, body.fk(Q)).control_points_
+
+
+@reads_robot()
 def one_sample(cell) -> Data:
     """The exact model of dh2 (the learner's init=robot:dh2) meets one sample of the changed
     body (dh2 with a tool of tool_mm: the last link, 200 mm, doubled) at sample_deg; one δ-rule
@@ -459,13 +474,13 @@ def one_sample(cell) -> Data:
     of the model's prediction over the grid points farther than far_deg (max-norm) from the
     sample, in % of the change at the sample."""
     p = cell.p
-    body = robot(p["robot"], float(p["tool_mm"]))
-    start = robot(p["start_robot"])
+    body = robot(p["robot"], float(p["tool_mm"]), **robot_options(p))
+    start = robot(p["start_robot"], **robot_options(p, p["start_robot"]))
     q = np.radians(np.asarray(p["sample_deg"], float))[None, :]
     lim = math.radians(p["grid_deg"])
     Qg = _grid2(int(p["n_grid"]), -lim, lim)
     tests = {"sample": TestSet(q, body.fk(q)), "grid": TestSet(Qg, body.fk(Qg))}
-    C0 = exact_control_net(p["start_robot"], ALPHA, "alpha")
+    C0 = _exact_net(start)
     far = np.abs(np.angle(np.exp(1j * (Qg - q)))).max(axis=1) > math.radians(p["far_deg"])
 
     def measure(model):
@@ -487,6 +502,7 @@ def one_sample(cell) -> Data:
 
 # -- Fig. 4.5: linear initialization of a 3-DoF net ------------------------------------------
 
+@reads_robot()
 def linear_init(cell) -> Data:
     """A stream of n_total noise-free samples of Θ(δ) of a 3-DoF robot, in batches of
     d + 1 (the least Alg. 8 needs): init=linear starts from the affine fit of the first batch,
@@ -496,7 +512,7 @@ all n_total samples, and lin_init_ratio, the first over the second; lin_affine_d
     net's vertices from the affine image L(ρ_i, 1) of the regular grid ρ_i ∈ {-α, 0, α}^d (zero
     by construction: what Fig. 4.5 shows). Artifacts: that net and the exact net."""
     p = cell.p
-    body = robot(p["robot"])
+    body = robot(p["robot"], **robot_options(p))
     d = body.n_dof
     delta = math.radians(p["delta_deg"])
     n = int(p["n_total"])
@@ -517,7 +533,7 @@ all n_total samples, and lin_init_ratio, the first over the second; lin_affine_d
                          "lin_init_all_err_mm": all_err,
                          "lin_init_ratio": first_err / all_err,
                          "lin_affine_dev_mm": float(np.linalg.norm(fit - L0, axis=1).max() * 1000.0)},
-                artifacts={"linear_init": {"net": L0, "exact": exact_control_net(p["robot"], ALPHA, "alpha"),
+                artifacts={"linear_init": {"net": L0, "exact": _exact_net(body),
                                            "first": Y[: d + 1], "train": Y}})
 
 

@@ -149,7 +149,8 @@ def run(protocol_id: str, scale: str = "full", *, learners=None, add_learners=No
     learners: learner specs run instead of the protocol's (`--learner`); one string or a list.
     add_learners: learner specs run beside the protocol's own (`--add-learner`).
     data: a recording file for the protocols that read one (`--data`).
-    robot: a named robot or an MJCF file (`--robot`).
+    robot: a named robot or an MJCF (.xml) or URDF (.urdf) file (`--robot`); its end point
+        `overrides={"ee": NAME}` (a site or body).
     jobs: worker processes; seed: the run's seed (the same seed, the same numbers).
     overrides: {parameter: value} for every cell (`--set`).
     out: the output folder (outputs in out/<protocol_id>/); None: a temporary folder, removed
@@ -188,7 +189,7 @@ def run(protocol_id: str, scale: str = "full", *, learners=None, add_learners=No
             raise UsageError(f"robot={robot!r} and overrides robot={given['robot']!r} name two "
                              "robots; give one")
         given["robot"] = str(robot)
-    if isinstance(given.get("robot"), str) and given["robot"].lower().endswith(".xml"):
+    if isinstance(given.get("robot"), str) and given["robot"].lower().endswith((".xml", ".urdf")):
         given["robot"] = str(Path(given["robot"]).resolve())
     out_dir = _temporary_out() if out is None else Path(out)
     if cache is True:

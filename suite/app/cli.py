@@ -49,8 +49,10 @@ def cmd_learners(args) -> int:
 
 
 def cmd_robots(args) -> int:
-    for name, (n_dof, description) in _robot_listing().items():
-        print(f"{name:14s} {n_dof:2d} DoF  {description}")
+    listing = _robot_listing()
+    width = max(map(len, listing), default=14)
+    for name, (n_dof, description) in listing.items():
+        print(f"{name:{width}s} {n_dof:2d} DoF  {description}")
     return 0
 
 
@@ -117,8 +119,9 @@ def cmd_run(args) -> int:
             raise UsageError(f"--robot {args.robot} and --set robot={overrides['robot']} name "
                              "two robots; give one")
         overrides["robot"] = args.robot
-    if isinstance(overrides.get("robot"), str) and overrides["robot"].lower().endswith(".xml"):
-        # an MJCF file: by its absolute path (workers), its contents key the cells (runner)
+    if isinstance(overrides.get("robot"), str) and overrides["robot"].lower().endswith(
+            MODEL_FILES):
+        # a model file: by its absolute path (workers), its contents key the cells (runner)
         overrides["robot"] = str(Path(overrides["robot"]).resolve())
     custom = bool(args.learner or args.add_learner or overrides)
     out = Path(args.out) if args.out else default_out(args.scale, custom)
@@ -139,6 +142,7 @@ def cmd_run(args) -> int:
         if cache is not None:
             cache.close()
         raise
+    _say_robots(plans)
     from .. import locks
     if args.scheduler:   # only then: it imports the workers' code (scipy, the learners)
         from .. import cluster
@@ -194,6 +198,36 @@ def cmd_run(args) -> int:
         if cache is not None:
             cache.close()
     return 0 if all(res.ok for res in results) else 1
+
+
+MODEL_FILES = (".xml", ".urdf")   # robots.files.FORMATS, without importing MuJoCo
+
+
+def _say_robots(plans) -> None:
+    """A user's robot (a model file, dm_control's, or a named one read with --set ee / meshes):
+    what the run makes of it, its end point and how it was chosen first (the manifest has it
+    too, `suite.data.robot_notes`)."""
+    said = set()
+    for plan in plans:
+        if not any("robot" in c.p for c in plan.cells):
+            continue
+        import robots
+        from .. import data
+        named = robots.available()
+        for name, opts in data.distinct_robots(plan.cells):
+            if (name, *opts.values()) in said or (
+                    name in named and opts["ee"] is None and opts["meshes"] == "load"
+                    and not name.startswith(robots.DM_CONTROL)):
+                continue
+            said.add((name, *opts.values()))
+            body = data.robot(name, **opts)
+            lines = body.summary()
+            if body.end.deepest:
+                m = body.model
+                sites = [m.site(i).name for i in range(m.nsite) if m.site(i).name != body.site]
+                lines.insert(1, "  another end point: --set ee=NAME (a site or body of the model"
+                             + (f"; its sites: {', '.join(sites[:12])}" if sites else "") + ")")
+            print("\n".join(lines), flush=True)
 
 
 def _report(res) -> None:
@@ -292,7 +326,7 @@ def cmd_data_check(args) -> int:
 
     if args.n_learn < 0:
         raise UsageError(f"--n-learn must be a count of samples >= 0, got {args.n_learn}")
-    robot = recording.nominal_robot(args.robot)
+    robot = recording.nominal_robot(args.robot, ee=args.ee, meshes=args.meshes)
     try:
         rec = recording.check_recording(args.recording, args.n_learn, robot=robot,
                                         allow_extra=args.allow_extra_columns)
@@ -514,9 +548,15 @@ def parser() -> argparse.ArgumentParser:
          "bodyschema learners\nbodyschema run fig-6.3a --learner "
          "sklearn.neighbors:KNeighborsRegressor:n_neighbors=3").set_defaults(fn=cmd_learners)
     _sub(sub, "robots", "named robot models",
-         "The named MJCF robot models (name, degrees of freedom, description); any MJCF file "
-         "with hinge joints and a site 'ee' can be given by its path instead.",
-         "bodyschema robots\nbodyschema run cmp-fk-6dof --robot ur5e --scale smoke"
+         "The named robot models (name, degrees of freedom, description), dm_control's arms "
+         "among them (dm_control:NAME, from the installed package); any MJCF (.xml) or URDF "
+         "(.urdf) file can be given by its path instead, a MuJoCo Menagerie folder's model as "
+         "it ships: its end point is --set ee=NAME (a site or body; default: its site 'ee', "
+         "else the deepest body that hinge joints move), every joint off the chain to it is held "
+         "at the keyframe 'home' (else qpos0), --set meshes=skip leaves missing meshes out.",
+         "bodyschema robots\nbodyschema run cmp-fk-6dof --robot ur5e --scale smoke\n"
+         "bodyschema run fig-6.3a --robot franka_emika_panda/panda.xml --set ee=hand "
+         "--scale smoke"
          ).set_defaults(fn=cmd_robots)
     run = _sub(sub, "run", "run a protocol (or 'all') and write its outputs",
                "Run a protocol's cells (each finished cell is kept in the per-user cell cache, so "
@@ -552,8 +592,10 @@ def parser() -> argparse.ArgumentParser:
                           "reads no file refuses it")
     run.add_argument("--robot", metavar="NAME|PATH",
                      help="the robot of the protocol's cells (same as --set robot=...): a named "
-                          "robot (see `bodyschema robots`) or an MJCF file with hinge joints and "
-                          "a site 'ee'; with --data, the nominal ('inbuilt') model of the arm "
+                          "robot (see `bodyschema robots`) or an MJCF (.xml) or URDF (.urdf) "
+                          "file, a MuJoCo Menagerie model as it ships (its end point: --set "
+                          "ee=NAME, a site or body); with --data, the nominal ('inbuilt') model "
+                          "of the arm "
                           "that made the recording (its joint ranges, its FK when the file has "
                           "no fk columns, the δ-rule's start, the robot drawn)")
     run.add_argument("--no-cache", action="store_true",
@@ -589,6 +631,13 @@ def parser() -> argparse.ArgumentParser:
     check.add_argument("--robot", help="the robot the plausibility checks use: a named robot "
                        "(see `bodyschema robots`) or an MJCF file (default: ARMAR-IIIb's left "
                        "arm)")
+    check.add_argument("--ee", metavar="NAME",
+                       help="the end point of --robot's model: a site or body (as --set ee=NAME; "
+                            "default: its site 'ee', else the deepest body that hinge joints "
+                            "move)")
+    check.add_argument("--meshes", choices=("load", "skip"), default="load",
+                       help="skip: leave the model's mesh geoms and asset files out (as --set "
+                            "meshes=skip)")
     check.add_argument("--n-learn", type=int, default=5000, metavar="N",
                        help="samples of each trial for learning: each trial needs more "
                             "(as --set n_learn)")

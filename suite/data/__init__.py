@@ -8,6 +8,10 @@ kind of experiment is one data function here plus a protocol.
 
 One module per kind: `kinematics` (positions from noisy joint angles), `dynamics` (torques of a
 state box, the figure-eight trajectory).
+
+A data function whose robot is the cell parameter `robot` declares it (`reads_robot`) and reads
+it with `robot_of` / `robot(..., **robot_options(p))`: `--set ee=NAME` (its end point, a site or
+body) and `--set meshes=skip` (its asset files left out) then reach every robot it builds.
 """
 from __future__ import annotations
 
@@ -152,18 +156,56 @@ def file_params_of(function) -> tuple[str, ...]:
 
 
 def parameters_of(function) -> frozenset:
-    """The optional cell parameters a data function declares it reads (`reads`, and the files
-    of `reads_files`)."""
-    return getattr(function, "parameters", frozenset()) | frozenset(file_params_of(function))
+    """The optional cell parameters a data function declares it reads (`reads`, the files of
+    `reads_files`, and ROBOT_OPTIONS when it reads its robot from `robot`, `reads_robot`)."""
+    return getattr(function, "parameters", frozenset()) | frozenset(file_params_of(function)) \
+        | (frozenset(ROBOT_OPTIONS) if robot_use_of(function) else frozenset())
+
+
+# How the cell parameter `robot` is read as a model (robots.load): its end point (a site or body,
+# `--set ee=NAME`) and its asset files (`--set meshes=skip`: left out, kinematics only). Every data
+# function that builds its robot from `robot` declares `reads_robot` and passes them on
+# (`robot_options`).
+ROBOT_OPTIONS = ("ee", "meshes")
+ROBOT_USES = ("kinematics", "dynamics")
+
+
+def reads_robot(use: str = "kinematics"):
+    """Declare that a data function builds its robot from the cell parameter `robot` (with
+    `robot_options`): `--set ee=NAME` and `--set meshes=skip` are then settable. `use` is
+    "dynamics" where it needs the model's inertias: a model whose moving bodies lack their
+    masses (e.g. from meshes left out) is then refused before any cell (suite.params)."""
+    if use not in ROBOT_USES:
+        raise ValueError(f"use must be one of {', '.join(ROBOT_USES)}, got {use!r}")
+
+    def mark(function):
+        function.robot_use = use
+        return function
+    return mark
+
+
+def robot_use_of(function) -> str | None:
+    """What a data function needs of its robot (`reads_robot`): "kinematics", "dynamics", or
+    None when it reads no robot from `robot`."""
+    return getattr(function, "robot_use", None)
+
+
+def robot_options(p: dict, name: str | None = None) -> dict:
+    """The ROBOT_OPTIONS of a cell's parameters, as keywords of `robot` and `robots.load`, for
+    its `robot`, or for another robot parameter's value `name` (e.g. start_robot): the end point
+    `ee` only where that is the same model (another model keeps its own end point)."""
+    same = name is None or name == p.get("robot")
+    return {"ee": (p.get("ee") or None) if same else None, "meshes": p.get("meshes") or "load"}
 
 
 @functools.lru_cache(maxsize=32)
 def robot(name: str, tool_mm: float = 0.0, joint_offsets_deg: tuple = (),
-          tool_mass_kg: float = 0.0) -> robots.Robot:
-    """A named robot or MJCF path with the variants a protocol asks for, cached per process: a
+          tool_mass_kg: float = 0.0, ee: str | None = None, meshes: str = "load") -> robots.Robot:
+    """A named robot or model file with the variants a protocol asks for, cached per process: a
     tool of tool_mm (a longer last link, Eq. 6.6; with tool_mass_kg > 0 the heavy tool of
-    section 6.2.3, its mass at the tip) and encoder offsets."""
-    body = robots.load(name)
+    section 6.2.3, its mass at the tip) and encoder offsets; its end point `ee` and asset files
+    `meshes` (`robots.load`)."""
+    body = robots.load(name, ee=ee, meshes=meshes)
     if tool_mm and tool_mass_kg:
         body = robots.with_heavy_tool(body, tool_mm / 1000.0, tool_mass_kg)
     elif tool_mm:
@@ -174,5 +216,31 @@ def robot(name: str, tool_mm: float = 0.0, joint_offsets_deg: tuple = (),
 
 
 def robot_of(p: dict) -> robots.Robot:
-    """The robot a cell's parameters describe (robot, tool_mm, joint_offsets_deg)."""
-    return robot(p["robot"], float(p.get("tool_mm", 0.0)), tuple(p.get("joint_offsets_deg", ())))
+    """The robot a cell's parameters describe (robot, tool_mm, joint_offsets_deg, ee, meshes)."""
+    return robot(p["robot"], float(p.get("tool_mm", 0.0)), tuple(p.get("joint_offsets_deg", ())),
+                 **robot_options(p))
+
+
+def distinct_robots(cells) -> list[tuple[str, dict]]:
+    """The (robot, `robot_options`) pairs of `cells` that name a robot, each once, in order."""
+    out: dict = {}
+    for cell in cells:
+        name = cell.p.get("robot")
+        if isinstance(name, str) and name:
+            opts = robot_options(cell.p)
+            out.setdefault((name, opts["ee"], opts["meshes"]), (name, opts))
+    return list(out.values())
+
+
+def robot_notes(cells) -> list[dict]:
+    """What each robot of `cells` is made of (`robots.Robot.describe`: its end point and how it
+    was chosen, its chain, the joints held and where), once per (robot, ee, meshes), for a
+    run's manifest; a robot that cannot be loaded gives its error."""
+    out = []
+    for name, opts in distinct_robots(cells):
+        try:
+            note = robot(name, **opts).describe()
+        except (robots.RobotError, ValueError) as exc:
+            note = {"robot": name, "error": str(exc)}
+        out.append({**note, "ee_given": opts["ee"], "meshes": opts["meshes"]})
+    return out

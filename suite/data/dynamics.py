@@ -19,7 +19,7 @@ from robots.puma import load_params
 from ..ik import resolved_rate_ik
 from ..metrics import euclidean_errors
 from ..sampling import sample_box
-from . import Data, TestSet, reads, robot
+from . import Data, TestSet, reads, reads_robot, robot, robot_options
 
 QUANTITY, UNIT = "torque error", "N·m"
 
@@ -39,10 +39,11 @@ def _box(p):
 
 
 @functools.lru_cache(maxsize=16)
-def torque_range(name: str, delta_deg: float, qd_max: float, qdd_max: float) -> np.ndarray:
+def torque_range(name: str, delta_deg: float, qd_max: float, qdd_max: float,
+                 ee: str | None = None, meshes: str = "load") -> np.ndarray:
     """Each joint's expected torque range max - min (N m) over RANGE_SAMPLES noise-free samples
-    of the training box, drawn with a fixed seed."""
-    body = robot(name)
+    of the training box, drawn with a fixed seed (robot `name` read with `ee`, `meshes`)."""
+    body = robot(name, ee=ee, meshes=meshes)
     rng = np.random.default_rng(RANGE_SEED)
     Q, Qd, Qdd = sample_box(rng, RANGE_SAMPLES, body.n_dof, math.radians(delta_deg), qd_max,
                             qdd_max)
@@ -72,6 +73,7 @@ def sample_box_one_out(rng: np.random.Generator, n: int, d: int, delta: float, q
 STATE_BOX = ("delta_deg", "qd_max", "qdd_max")  # `_box`'s parameters, with defaults
 
 
+@reads_robot("dynamics")
 @reads(*STATE_BOX, "noise_pct", "extra_delta_deg")
 def state_box(cell) -> Data:
     """Batch learning of the inverse dynamics (Figs. 6.9a, 6.9b): m samples X = (θ, θ̇, θ̈) of the
@@ -84,7 +86,7 @@ def state_box(cell) -> Data:
     repetition) only, so the noise levels of a sweep scale one and the same draw; test sets on
     (robot, box, split, n_test, repetition)."""
     p = cell.p
-    body = robot(p["robot"])
+    body = robot(p["robot"], **robot_options(p))
     d = body.n_dof
     delta, qd_max, qdd_max = _box(p)
     extra_delta = math.radians(float(p.get("extra_delta_deg", 90.0)))
@@ -95,7 +97,8 @@ def state_box(cell) -> Data:
     rng = cell.rng("train-dyn", *box_key, n_train)
     Q, Qd, Qdd = sample_box(rng, n_train, d, delta, qd_max, qdd_max)
     T_true = body.inverse_dynamics(Q, Qd, Qdd)
-    rng_range = torque_range(p["robot"], float(p.get("delta_deg", 45.0)), qd_max, qdd_max)
+    rng_range = torque_range(p["robot"], float(p.get("delta_deg", 45.0)), qd_max, qdd_max,
+                             **robot_options(p))
     sigma = noise_pct / 100.0 * rng_range
     E = cell.rng("noise-dyn", *box_key, n_train).standard_normal(T_true.shape) * sigma
     tests = {}

@@ -1,8 +1,9 @@
 """Forward kinematics from noisy encoders (thesis section 6.1): joint angles in, end-effector
 positions out, errors in mm.
 
-Parameters read from a cell: robot (with tool_mm / joint_offsets_deg: the true body), delta_deg
-(the training box Θ_intra(δ), Eq. 6.2), noise_deg (σ of the encoder noise, Eq. 6.4), n_train
+Parameters read from a cell: robot (with tool_mm / joint_offsets_deg: the true body; ee and
+meshes: how its model is read, its end point and its asset files, `suite.data.reads_robot`),
+delta_deg (the training box Θ_intra(δ), Eq. 6.2), noise_deg (σ of the encoder noise, Eq. 6.4), n_train
 (batch) or n_total (a stream), n_test and splits (intra, extra of Eq. 6.5, grid: a regular
 n_grid^d grid over the box; "extra45" and the like: Θ_extra(45°), a box fixed whatever δ, so that
 one test set serves every δ of a sweep), and optionally coordinate (learn one coordinate only, 0 = x) and
@@ -22,7 +23,7 @@ import numpy as np
 
 from ..metrics import euclidean_errors
 from ..sampling import SAMPLERS, grid, joint_noise, sample_intra
-from . import Data, TestSet, measures, reads, robot, robot_of
+from . import Data, TestSet, measures, reads, reads_robot, robot, robot_of, robot_options
 
 QUANTITY, UNIT = "position error", "mm"
 
@@ -105,6 +106,7 @@ def _data(cell, Q, Y, v_mm, coord_noise_m, per_coord_m, body, coordinate, **extr
                 fills=noise_fills(coord_noise_m, per_coord_m, body, cell.p["robot"]), **extra)
 
 
+@reads_robot()
 @measures(*FILL_WORDS)
 @reads(*BODY, "coordinate", "n_grid")
 def positions(cell) -> Data:
@@ -120,6 +122,7 @@ def positions(cell) -> Data:
     return _data(cell, Q, Y, *noise, body, coordinate)
 
 
+@reads_robot()
 @measures(*FILL_WORDS)
 @reads(*BODY, "n_grid", "start_robot")
 def position_stream(cell) -> Data:
@@ -131,13 +134,15 @@ def position_stream(cell) -> Data:
     rng = cell.rng("stream", p["robot"], p.get("tool_mm"), p["delta_deg"], p["noise_deg"], n_total)
     Q = sample_intra(rng, n_total, body.n_dof, math.radians(p["delta_deg"]))
     Y, *noise = _observed(rng, body, Q, math.radians(p["noise_deg"]), None)
-    start = robot(p["start_robot"]).fk if p.get("start_robot") else None
+    start = robot(p["start_robot"], **robot_options(p, p["start_robot"])).fk \
+        if p.get("start_robot") else None
     return _data(cell, Q, Y, *noise, body, None, start=start)
 
 
 DOMINANCE = (0.5, 0.6, 0.7, 0.8, 0.9)  # posterior-weight thresholds of `mixture_surface`
 
 
+@reads_robot()
 @measures(*FILL_WORDS)
 @reads(*BODY, "coordinate", "n_grid")
 def mixture_surface(cell) -> Data:
