@@ -871,6 +871,11 @@ def _size(cell) -> float | None:
                  and p[k] > 0), None)
 
 
+def _fit_sum(done, key: str) -> float:
+    """The sum over cells of their fit's time `key` (every row of a cell carries it: its first)."""
+    return round(sum(float(rows[0].get(key) or 0.0) for rows, _ in done if rows), 3)
+
+
 def cost_summary(cells, timings) -> dict:
     """What a protocol's cells cost, from each cell's TIMING (measured where it ran; a cached
     cell's as measured when it was computed): the sums of CPU and wall seconds of the cells, of
@@ -951,10 +956,8 @@ def _write_outputs(plan: Plan, done, artifacts, table, failed, skipped, cached, 
         # of the thread that wrote them); fit_*: the fits alone
         "timings_s": {"cells": round(cell_s, 3),
                       "total": round(cell_s + time.time() - writing[0], 3),
-                      "fit_total": round(sum(float(rows[0].get("fit_s") or 0.0)
-                                             for rows, _ in done if rows), 3),
-                      "fit_cpu": round(sum(float(rows[0].get("fit_cpu_s") or 0.0)
-                                           for rows, _ in done if rows), 3),
+                      "fit_total": _fit_sum(done, "fit_s"),
+                      "fit_cpu": _fit_sum(done, "fit_cpu_s"),
                       **{k: v for k, v in (costs or {}).items() if k != "by_learner"},
                       "writing": round(time.time() - writing[0], 3),
                       "writing_cpu": round(time.thread_time() - writing[1], 3),
